@@ -1,0 +1,13 @@
+# pocketing_core: the solver. Plain C++ (Abseil for Status only): no gRPC, no
+# logging.
+add_library(pocketing_core STATIC
+  geometry.cc
+  pocket.cc
+  initialization.cc
+  fast_marcher.cc
+  contour.cc
+  toolpath.cc
+)
+target_include_directories(pocketing_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(pocketing_core PUBLIC absl::status absl::statusor)
+set_target_properties(pocketing_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,0 +1,220 @@
+// Copyright 2026 The pocketing Authors. Licensed under the Apache License 2.0.
+//
+// geometry.h: the curves a pocket is made of, and what the solver asks of
+// them: a point and a derivative at a parameter, a length, a bounding box and
+// the closest point to a query point.
+//
+// Two levels:
+//  - Segment: what a caller writes (a line, an arc, a cubic Bézier, a NURBS
+//    curve, a polyline with DXF bulges). Its parameter domain is
+//    ParameterDomain(segment).
+//  - Feature: one smooth piece of a segment (a line, an arc, or one rational
+//    Bézier span of a spline), parameter t in [0, 1]. The solver measures
+//    distances to features; every segment decomposes into features with
+//    Decompose(), in order, so that the features of a loop form the same
+//    closed curve.
+//
+// Units: lengths in the caller's unit, angles in radians. Tolerances are
+// stated where a result is iterative.
+
+#ifndef POCKETING_CORE_GEOMETRY_H_
+#define POCKETING_CORE_GEOMETRY_H_
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "core/vec2.h"
+
+namespace pocketing {
+
+// Line is the straight segment from start to end; t in [0, 1].
+struct Line {
+  Vec2 start;
+  Vec2 end;
+};
+
+// Arc is the circular arc of `radius` about `center` from `start_angle`
+// through `sweep_angle` (radians; > 0 counter-clockwise, |sweep| = 2·pi a full
+// circle); t in [0, 1] maps to the angle start_angle + t·sweep_angle.
+struct Arc {
+  Vec2 center;
+  double radius = 0.0;
+  double start_angle = 0.0;
+  double sweep_angle = 0.0;
+};
+
+// CubicBezier is the cubic Bézier curve with control points p0..p3; t in [0, 1].
+struct CubicBezier {
+  Vec2 p0, p1, p2, p3;
+};
+
+// Nurbs is a rational B-spline of `degree` with n = control_points.size()
+// control points and n + degree + 1 non-decreasing knots. Empty weights mean
+// every weight is 1. Its parameter domain is [knots[degree], knots[n]].
+struct Nurbs {
+  int degree = 3;
+  std::vector<double> knots;
+  std::vector<Vec2> control_points;
+  std::vector<double> weights;
+};
+
+// Polyline is the open chain points[0] -> points[1] -> ... -> points.back().
+// bulges[i] (DXF convention: tan(sweep / 4), > 0 counter-clockwise) bends the
+// piece from points[i] to points[i + 1] into an arc; missing bulges are 0
+// (straight). Its parameter domain is [0, points.size() - 1]: piece i covers
+// [i, i + 1].
+struct Polyline {
+  std::vector<Vec2> points;
+  std::vector<double> bulges;
+};
+
+// Segment is one curve of a loop.
+using Segment = std::variant<Line, Arc, CubicBezier, Nurbs, Polyline>;
+
+// Interval is a closed parameter range [begin, end].
+struct Interval {
+  double begin = 0.0;
+  double end = 0.0;
+};
+
+// FeatureKind says which smooth curve a Feature holds.
+enum class FeatureKind : uint8_t { kLine, kArc, kBezier };
+
+// Feature is one smooth piece of a segment, parameter t in [0, 1]:
+//  - kLine: a + t·(b - a).
+//  - kArc: center + radius·(cos θ, sin θ), θ = start_angle + t·sweep_angle.
+//  - kBezier: the rational Bézier curve of `degree` (1..10) over
+//    `points` (degree + 1 of them) with positive `weights` (same count).
+// `segment_index` is the index of the Segment it came from within its loop and
+// [source_begin, source_end] the part of that segment's parameter domain it
+// covers (t maps linearly onto it).
+struct Feature {
+  FeatureKind kind = FeatureKind::kLine;
+  Vec2 a, b;                   // kLine: the end points.
+  Vec2 center;                 // kArc
+  double radius = 0.0;         // kArc
+  double start_angle = 0.0;    // kArc
+  double sweep_angle = 0.0;    // kArc
+  int degree = 0;              // kBezier
+  std::vector<Vec2> points;    // kBezier control points
+  std::vector<double> weights;  // kBezier weights, all > 0
+  uint32_t segment_index = 0;
+  double source_begin = 0.0;
+  double source_end = 1.0;
+};
+
+// CurvePoint is a point of a curve: its parameter, its position and its
+// distance to the query point that found it.
+struct CurvePoint {
+  double parameter = 0.0;
+  Vec2 point;
+  double distance = 0.0;
+};
+
+// ---------------------------------------------------------------------------
+// Segments.
+
+// ParameterDomain returns the segment's parameter range (see each type).
+Interval ParameterDomain(const Segment& segment);
+
+// PointAt returns the segment's point at parameter t (clamped to the domain).
+Vec2 PointAt(const Segment& segment, double t);
+
+// DerivativeAt returns d(point)/dt at t (clamped to the domain; one-sided at
+// the ends and at polyline joints, from the piece that starts at t).
+Vec2 DerivativeAt(const Segment& segment, double t);
+
+// StartPoint and EndPoint return PointAt at the domain's ends.
+Vec2 StartPoint(const Segment& segment);
+Vec2 EndPoint(const Segment& segment);
+
+// Length returns the arc length: closed form for lines, arcs and bulges;
+// adaptive Gauss-Legendre quadrature for splines (relative error <= 1e-12).
+double Length(const Segment& segment);
+
+// BoundingBox returns the smallest axis-aligned box that contains the curve
+// (exact for lines, arcs and bulges; for splines it contains the curve and is
+// within 1e-9 · size of the tightest box).
+Box BoundingBox(const Segment& segment);
+
+// ClosestPoint returns the point of the segment closest to q over its whole
+// domain (the global minimum; the parameter is in the segment's domain).
+CurvePoint ClosestPoint(const Segment& segment, Vec2 q);
+
+// Reversed returns the same curve traversed the other way.
+Segment Reversed(const Segment& segment);
+
+// SegmentDefect describes why a segment cannot be used. `field` is the path of
+// the offending value relative to the segment in the API's naming
+// ("arc.radius", "nurbs.knots", "polyline.bulges[3]", "line.end"), `message`
+// says what is wrong in words a user can act on.
+struct SegmentDefect {
+  std::string field;
+  std::string message;
+};
+
+// FindDefect returns the first defect of the segment, or nullopt when it is
+// usable: every number finite; a line or a polyline piece not shorter than
+// `min_length`; an arc with radius >= min_length and 0 < |sweep| <= 2·pi; a
+// cubic not collapsed to a point; a NURBS curve with 1 <= degree <= 10, at
+// least degree + 1 control points, n + degree + 1 non-decreasing knots and a
+// non-empty domain, and weights (if any) one per control point, all > 0.
+std::optional<SegmentDefect> FindDefect(const Segment& segment, double min_length);
+
+// Decompose splits a usable segment (FindDefect returned nullopt) into its
+// smooth features, in curve order: a line into one kLine, an arc into one
+// kArc, a cubic into one kBezier, a NURBS curve into one kBezier per non-empty
+// knot span (Boehm knot insertion), a polyline into one kLine or kArc per
+// piece. Every feature gets `segment_index`.
+std::vector<Feature> Decompose(const Segment& segment, uint32_t segment_index);
+
+// ---------------------------------------------------------------------------
+// Features.
+
+// PointAt returns the feature's point at t in [0, 1] (clamped).
+Vec2 PointAt(const Feature& feature, double t);
+
+// DerivativeAt returns d(point)/dt at t in [0, 1] (clamped).
+Vec2 DerivativeAt(const Feature& feature, double t);
+
+// TangentAt returns the unit tangent at t in the direction of increasing t.
+// Where the derivative vanishes (a Bézier with coincident control points) it
+// returns the limit direction.
+Vec2 TangentAt(const Feature& feature, double t);
+
+// Length returns the feature's arc length (see Length(Segment)).
+double Length(const Feature& feature);
+
+// BoundingBox returns a box containing the feature (see BoundingBox(Segment)).
+Box BoundingBox(const Feature& feature);
+
+// ClosestPoint returns the global closest point of the feature to q: closed
+// form for lines and arcs; for Bézier spans, subdivision on the convex hull
+// bound followed by safeguarded Newton-Raphson, so it never returns a local
+// minimum that is not the closest. Distances are exact to ~1e-12 relative to
+// the feature's size.
+CurvePoint ClosestPoint(const Feature& feature, Vec2 q);
+
+// ClosestPointNear returns a local closest point of the feature to q found
+// from the parameter `seed` (Newton-Raphson bracketed to [0, 1], with bisection
+// when a step would leave the bracket or increase the distance). Cheaper than
+// ClosestPoint; closed form (hence global) for lines and arcs.
+CurvePoint ClosestPointNear(const Feature& feature, Vec2 q, double seed);
+
+// SampleParameters returns increasing parameters t_0 = 0 < ... < t_k = 1 of
+// the feature such that the arc length between consecutive ones is at most
+// max_step (> 0). k >= 1.
+std::vector<double> SampleParameters(const Feature& feature, double max_step);
+
+// ToSourceParameter maps the feature's t to the parameter of the segment it
+// came from.
+inline double ToSourceParameter(const Feature& feature, double t) {
+  return feature.source_begin + t * (feature.source_end - feature.source_begin);
+}
+
+}  // namespace pocketing
+
+#endif  // POCKETING_CORE_GEOMETRY_H_

@@ -1,0 +1,153 @@
+// Copyright 2026 The pocketing Authors. Licensed under the Apache License 2.0.
+//
+// pocket.h: a pocket (one outer loop, any number of island loops), the checks
+// that decide whether it can be machined, and Boundary, the prepared form the
+// solver queries: every loop's smooth features, an index for nearest-point
+// queries, and the region test.
+//
+// The machining region is the open set inside the outer loop and outside every
+// island. Signed distances are positive in the region and negative outside it.
+// Loop orientation does not matter on input; Boundary records each loop's.
+
+#ifndef POCKETING_CORE_POCKET_H_
+#define POCKETING_CORE_POCKET_H_
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "core/geometry.h"
+#include "core/vec2.h"
+
+namespace pocketing {
+
+// Loop is a closed chain of segments: each starts where the previous one ends
+// and the last ends where the first starts (within the pocket's tolerance).
+struct Loop {
+  std::vector<Segment> segments;
+};
+
+// Pocket is the area to clear: inside `boundary`, outside every island.
+struct Pocket {
+  Loop boundary;
+  std::vector<Loop> islands;
+};
+
+// LoopId numbers the loops of a pocket: 0 is the boundary, 1 + i island i.
+using LoopId = uint32_t;
+
+// PocketDefect is a reason a pocket cannot be machined. `loop` and `segment`
+// locate it (segment -1: the loop as a whole; loop -1: the pocket as a whole),
+// `field` is the path below the segment in the API's naming (see
+// SegmentDefect; empty when the segment or loop as a whole is meant) and
+// `message` says what is wrong.
+struct PocketDefect {
+  int loop = -1;
+  int segment = -1;
+  std::string field;
+  std::string message;
+};
+
+// CheckPocket returns every defect found, in a stable order (per loop: its
+// segments, then closure, then self-intersection; then island placement):
+//  - a loop with no segments, or a segment with a defect (FindDefect with
+//    min_length = tolerance);
+//  - a loop whose consecutive segments (or last and first) are more than
+//    `tolerance` apart at the joint;
+//  - a loop that intersects itself (two non-adjacent pieces closer than
+//    tolerance / 2, or adjacent ones that overlap beyond their joint);
+//  - an island not strictly inside the boundary, one that crosses or touches
+//    (comes within tolerance of) the boundary or another island, or one
+//    inside another island.
+// An empty result means Boundary::Build() may be called. Cost: near-linear in
+// the number of features (a uniform-grid broad phase), so 10^5 segments check
+// in well under a second.
+std::vector<PocketDefect> CheckPocket(const Pocket& pocket, double tolerance);
+
+// BoundaryPoint is a point of the pocket's boundary: the feature it lies on,
+// the feature parameter, the position and the distance to the query point.
+struct BoundaryPoint {
+  uint32_t feature = 0;
+  double t = 0.0;
+  Vec2 point;
+  double distance = 0.0;
+};
+
+// Boundary is a checked pocket prepared for distance queries. It is an
+// immutable value, safe to share between threads.
+class Boundary {
+ public:
+  // Build prepares a pocket for which CheckPocket returned no defect.
+  // `tolerance` is the one CheckPocket used (joints closer than it are joined).
+  static Boundary Build(const Pocket& pocket, double tolerance);
+
+  Boundary() = default;
+
+  // features returns every loop's features, loop by loop, each loop's in
+  // curve order.
+  std::span<const Feature> features() const { return features_; }
+
+  // loop_of returns the loop a feature belongs to.
+  LoopId loop_of(uint32_t feature) const { return feature_loop_[feature]; }
+
+  // loop_count returns 1 + the number of islands.
+  uint32_t loop_count() const { return static_cast<uint32_t>(loop_begin_.size()) - 1; }
+
+  // LoopFeatures returns the range [begin, end) of feature indices of a loop.
+  std::pair<uint32_t, uint32_t> LoopFeatures(LoopId loop) const {
+    return {loop_begin_[loop], loop_begin_[loop + 1]};
+  }
+
+  // NextFeature and PreviousFeature step along a loop, cyclically.
+  uint32_t NextFeature(uint32_t feature) const;
+  uint32_t PreviousFeature(uint32_t feature) const;
+
+  // region_on_left reports, per loop, whether the machining region lies to the
+  // left of the loop's direction of travel (true for a counter-clockwise
+  // boundary and for a clockwise island).
+  bool region_on_left(LoopId loop) const { return region_on_left_[loop] != 0; }
+
+  // bounds returns the box of the outer loop (which contains every island).
+  const Box& bounds() const { return bounds_; }
+
+  // Nearest returns the closest boundary point to q over every feature of
+  // every loop (the global minimum, exact to the closest-point solver's
+  // tolerance). Uses the spatial index: cost grows with the number of features
+  // near q, not with the total.
+  BoundaryPoint Nearest(Vec2 q) const;
+
+  // Side returns +1 when q is on the region's side of the boundary near `at`
+  // (the closest boundary point to q) and -1 otherwise. At a joint between two
+  // features it uses the sum of the two unit normals (the pseudo-normal), which
+  // is exact for the closest point of a corner. Meaningful when at.distance > 0.
+  int Side(Vec2 q, const BoundaryPoint& at) const;
+
+  // SignedDistance returns the signed distance from q to the boundary:
+  // +distance in the region, -distance outside.
+  double SignedDistance(Vec2 q) const;
+
+  // InRegion reports whether q lies in the machining region (distance 0 counts
+  // as outside).
+  bool InRegion(Vec2 q) const { return SignedDistance(q) > 0.0; }
+
+ private:
+  std::vector<Feature> features_;
+  std::vector<LoopId> feature_loop_;
+  std::vector<uint32_t> loop_begin_;  // loop_count() + 1 entries
+  std::vector<uint8_t> region_on_left_;
+  Box bounds_;
+
+  // Spatial index: a uniform grid of buckets over bounds_, each listing the
+  // features whose (inflated) bounding boxes overlap it.
+  Vec2 index_origin_;
+  double index_cell_ = 1.0;
+  int index_width_ = 0;
+  int index_height_ = 0;
+  std::vector<uint32_t> bucket_begin_;  // index_width_ * index_height_ + 1
+  std::vector<uint32_t> bucket_features_;
+};
+
+}  // namespace pocketing
+
+#endif  // POCKETING_CORE_POCKET_H_

@@ -1,0 +1,143 @@
+// Copyright 2026 The pocketing Authors. Licensed under the Apache License 2.0.
+//
+// toolpath.h: the one call that turns a pocket into contour-parallel toolpath
+// levels (Dhanik & Xirouchakis 2010, section 3.4).
+//
+//   phi   = signed distance to the pocket's boundary (positive in the region),
+//           solved once on a grid by fast marching (fast_marcher.h);
+//   level k is the contour phi = R + k·S (Eq. 6-7), for k = 0, 1, ... while
+//           some node of the grid has phi > R + k·S.
+//
+// Levels are handed to a callback as soon as the march has passed them, so a
+// caller can stream them while the march goes on.
+
+#ifndef POCKETING_CORE_TOOLPATH_H_
+#define POCKETING_CORE_TOOLPATH_H_
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/geometry.h"
+#include "core/grid.h"
+#include "core/pocket.h"
+#include "core/vec2.h"
+
+namespace pocketing {
+
+// Scheme is how the distance field is marched.
+enum class Scheme : uint8_t {
+  // kAxis: Sethian's four-neighbour first-order update (paper Eq. 4).
+  kAxis,
+  // kMultiStencil: Eq. 4 and the diagonal stencil of Eq. 5, each solved on its
+  // own, the smaller value kept (Hassouna & Farag).
+  kMultiStencil,
+  // kExact: closest-feature propagation; values are exact distances to the
+  // nearest boundary feature found, and contours are projected onto the exact
+  // offsets of the input curves.
+  kExact,
+};
+
+// SchemeName returns "axis", "multi_stencil" or "exact".
+const char* SchemeName(Scheme scheme);
+
+// kDefaultScheme is the most accurate scheme built.
+inline constexpr Scheme kDefaultScheme = Scheme::kExact;
+
+// kDefaultTolerance is the closure and chord tolerance used when a request
+// gives none, in the request's unit (1 µm when the unit is mm).
+inline constexpr double kDefaultTolerance = 1e-3;
+
+// ToolpathOptions are the parameters of one job. Lengths are in the pocket's
+// unit.
+struct ToolpathOptions {
+  double tool_radius = 0.0;  // R > 0
+  double stepover = 0.0;     // S, 0 < S <= 2R
+  // grid_resolution is h > 0; see ChooseGridResolution for h = 0.
+  double grid_resolution = 0.0;
+  Scheme scheme = kDefaultScheme;
+  // boundary_sample_ratio is the paper's res in (0, 1]: the boundary is
+  // sampled every res·h of arc length during initialization.
+  double boundary_sample_ratio = 1.0;
+  // tolerance is the loop closure and chord tolerance (> 0).
+  double tolerance = kDefaultTolerance;
+  // max_levels caps the number of levels (0: no cap).
+  uint32_t max_levels = 0;
+};
+
+// Contour is one closed toolpath loop of a level.
+struct Contour {
+  // points is the closed loop, last != first, no two consecutive points equal.
+  // The part of the region still to be cut at this level (phi > offset) lies
+  // to the left: outer contours run counter-clockwise, holes clockwise.
+  std::vector<Vec2> points;
+  // segments is the same loop as input-style curves (lines and arcs where the
+  // offset is exactly a line or an arc), when the scheme produces them
+  // (kExact); empty otherwise.
+  std::vector<Segment> segments;
+  // parent is the index, in the previous level, of the outer contour of the
+  // region component that contains this contour; -1 on the first level.
+  int parent = -1;
+  // is_hole is true when the contour bounds a hole of its component (it runs
+  // around an island).
+  bool is_hole = false;
+};
+
+// OffsetLevel is every contour at one offset.
+struct OffsetLevel {
+  uint32_t index = 0;   // 0 for the first level (offset R)
+  double offset = 0.0;  // R + index·S
+  std::vector<Contour> contours;
+  // topology_unresolved is set when the grid may be too coarse to decide
+  // which loops this level has (a feature of the level narrower than about
+  // 2h); `topology_note` then says where.
+  bool topology_unresolved = false;
+  std::string topology_note;
+};
+
+// ToolpathSummary is what a finished job reports.
+struct ToolpathSummary {
+  Grid grid;
+  uint32_t level_count = 0;
+  uint64_t initialized_nodes = 0;  // nodes set by initialization (section 3.1)
+  uint64_t marched_nodes = 0;      // nodes made Alive by the march
+  double max_distance = 0.0;       // the largest phi on the grid
+  double initialize_seconds = 0.0;
+  double march_seconds = 0.0;
+  double contour_seconds = 0.0;
+  std::vector<std::string> warnings;
+};
+
+// LevelSink receives each level as soon as it is final. Returning false stops
+// the job (GenerateToolpath then returns a Cancelled status).
+using LevelSink = std::function<bool(OffsetLevel&& level)>;
+
+// StopRequested is polled while marching (every few thousand nodes) and
+// between levels; returning true stops the job with a Cancelled status.
+using StopRequested = std::function<bool()>;
+
+// ChooseGridResolution returns the h used when options.grid_resolution is 0:
+// min(R, S)/4 for kExact (the grid only decides topology there) and
+// min(R, S)/16 otherwise, raised as needed so the grid has at most
+// `max_nodes` nodes.
+double ChooseGridResolution(const Box& bounds, const ToolpathOptions& options,
+                            uint64_t max_nodes);
+
+// PlanGrid returns the grid a job would use (resolution chosen as above when
+// options.grid_resolution is 0). Allocates nothing.
+Grid PlanGrid(const Box& bounds, const ToolpathOptions& options, uint64_t max_nodes);
+
+// GenerateToolpath solves the field on `grid` (from PlanGrid) and emits every
+// level through `sink`, in increasing offset. Returns the summary, or
+// InvalidArgument for options out of range, or Cancelled when the sink or
+// `stop` asked to stop. Never aborts the process.
+absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
+                                                 const ToolpathOptions& options,
+                                                 const Grid& grid, const LevelSink& sink,
+                                                 const StopRequested& stop = nullptr);
+
+}  // namespace pocketing
+
+#endif  // POCKETING_CORE_TOOLPATH_H_

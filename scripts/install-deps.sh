@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# install-deps.sh: installs every Debian package the build, the tests, the
+# benchmarks and the image test need. Idempotent, non-interactive, run as root.
+# This is the only script in the repository that installs packages.
+set -euo pipefail
+
+PACKAGES=(
+  # Toolchain.
+  build-essential cmake ninja-build pkg-config g++ clang clang-format
+  libclang-rt-14-dev
+  # Service stack.
+  libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
+  libabsl-dev libspdlog-dev libfmt-dev grpc-proto
+  golang-github-gogo-googleapis-dev
+  # Tests and benchmarks.
+  libgtest-dev libgmock-dev googletest libbenchmark-dev
+  # Client input formats (BSD / Boost licensed).
+  libdime-dev libsvgpp-dev libboost-dev
+  # Benchmark peers and plots (not linked into what ships).
+  libpolyclipping-dev python3 python3-numpy python3-scikit-fmm python3-skimage
+  python3-matplotlib python3-grpcio python3-yaml
+  # Output checks.
+  libxml2-utils librsvg2-bin
+  # Container image build and test.
+  podman buildah debootstrap
+  # Misc.
+  procps time ca-certificates
+)
+
+if [[ "$(id -u)" != 0 ]]; then
+  if command -v sudo >/dev/null; then exec sudo -E "$0" "$@"; fi
+  echo "install-deps.sh: must run as root" >&2
+  exit 1
+fi
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [[ ${#missing[@]} -eq 0 ]]; then
+  echo "install-deps.sh: all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+
+echo "install-deps.sh: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -q
+apt-get install -y -q --no-install-recommends "${missing[@]}"

@@ -1,0 +1,5 @@
+# Tests: one directory per layer. Each adds its own gtest executables.
+add_subdirectory(core)
+add_subdirectory(server)
+add_subdirectory(client)
+add_subdirectory(integration)
