@@ -1,1 +1,3 @@
-# (filled in by the bench work)
+# Benchmarks. Each prints JSON lines; see the README for the commands.
+add_executable(fmm_bench fmm_bench.cc)
+target_link_libraries(fmm_bench PRIVATE pocketing_core pocketing_fixtures)

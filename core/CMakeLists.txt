@@ -9,5 +9,5 @@ add_library(pocketing_core STATIC
   toolpath.cc
 )
 target_include_directories(pocketing_core PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(pocketing_core PUBLIC absl::status absl::statusor)
+target_link_libraries(pocketing_core PUBLIC absl::status absl::statusor absl::strings)
 set_target_properties(pocketing_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,1 +1,216 @@
-// placeholder
+// Copyright 2026 The pocketing Authors. Licensed under the Apache License 2.0.
+
+#include "core/contour.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace pocketing {
+namespace {
+
+constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
+constexpr double kMinEdgeFraction = 1e-6;
+
+// PaddedField reads the field as if the grid had one more ring of nodes all
+// around, every one of them far below the level. Loops of a field that is
+// above the level on the grid border are then still closed.
+class PaddedField {
+ public:
+  PaddedField(const Grid& grid, std::span<const double> values, double level)
+      : grid_(grid), values_(values), level_(level) {}
+
+  // Value returns the value at padded node (I, J) = grid node (I - 1, J - 1),
+  // with non-finite values and the virtual ring mapped to finite stand-ins
+  // far from the level (NaN: below).
+  double Value(int64_t I, int64_t J) const {
+    const int64_t i = I - 1, j = J - 1;
+    if (i < 0 || j < 0 || i >= grid_.width || j >= grid_.height) return -kFar;
+    const double v = values_[j * grid_.width + i];
+    if (std::isnan(v)) return -kFar;
+    return std::clamp(v - level_, -kFar, kFar);
+  }
+
+  // Node returns the grid index of padded node (I, J), or kNone on the ring.
+  uint32_t Node(int64_t I, int64_t J) const {
+    const int64_t i = I - 1, j = J - 1;
+    if (i < 0 || j < 0 || i >= grid_.width || j >= grid_.height) return kNone;
+    return static_cast<uint32_t>(j * grid_.width + i);
+  }
+
+  Vec2 Position(int64_t I, int64_t J) const {
+    return {grid_.origin.x + grid_.h * static_cast<double>(I - 1),
+            grid_.origin.y + grid_.h * static_cast<double>(J - 1)};
+  }
+
+ private:
+  // Values are shifted by the level; kFar stands for "infinitely far" and
+  // keeps the arithmetic finite.
+  static constexpr double kFar = 1e300;
+  const Grid& grid_;
+  std::span<const double> values_;
+  double level_;
+};
+
+struct VertexStore {
+  std::vector<ContourVertex> vertices;
+  std::vector<uint32_t> next;
+
+  // Add creates the vertex on the edge between padded nodes p and q, whose
+  // shifted values vp, vq straddle 0.
+  uint32_t Add(const PaddedField& field, int64_t pi, int64_t pj, double vp, int64_t qi, int64_t qj,
+               double vq) {
+    // Orient from the below node a to the above node b.
+    int64_t ai = pi, aj = pj, bi = qi, bj = qj;
+    double va = vp, vb = vq;
+    if (va >= 0.0) {
+      std::swap(ai, bi);
+      std::swap(aj, bj);
+      std::swap(va, vb);
+    }
+    double s = -va / (vb - va);  // in (0, 1]; finite since |va|, |vb| <= kFar
+    if (!(s >= kMinEdgeFraction)) s = kMinEdgeFraction;
+    if (s > 1.0 - kMinEdgeFraction) s = 1.0 - kMinEdgeFraction;
+    const Vec2 a = field.Position(ai, aj);
+    const Vec2 b = field.Position(bi, bj);
+    ContourVertex v;
+    v.point = Lerp(a, b, s);
+    const uint32_t na = field.Node(ai, aj);
+    const uint32_t nb = field.Node(bi, bj);
+    // On the virtual ring, refer to the real node of the edge for both.
+    v.below = na != kNone ? na : nb;
+    v.above = nb != kNone ? nb : na;
+    vertices.push_back(v);
+    next.push_back(kNone);
+    return static_cast<uint32_t>(vertices.size() - 1);
+  }
+};
+
+}  // namespace
+
+double SignedArea(std::span<const Vec2> points) {
+  double twice = 0.0;
+  const size_t n = points.size();
+  for (size_t k = 0; k < n; ++k) {
+    const Vec2 a = points[k];
+    const Vec2 b = points[(k + 1) % n];
+    twice += Cross(a, b);
+  }
+  return 0.5 * twice;
+}
+
+bool ContainsPoint(std::span<const Vec2> polygon, Vec2 p) {
+  bool inside = false;
+  const size_t n = polygon.size();
+  for (size_t k = 0, prev = n - 1; k < n; prev = k++) {
+    const Vec2 a = polygon[prev];
+    const Vec2 b = polygon[k];
+    if ((a.y > p.y) != (b.y > p.y)) {
+      const double x = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
+      if (p.x < x) inside = !inside;
+    }
+  }
+  return inside;
+}
+
+std::vector<ContourLoop> TraceContours(const Grid& grid, std::span<const double> values,
+                                       double level) {
+  const PaddedField field(grid, values, level);
+  // Padded nodes: I in [0, width + 1], J in [0, height + 1]; padded cells
+  // (I, J) for I in [0, width], J in [0, height].
+  const int64_t cells_x = int64_t{grid.width} + 1;
+  const int64_t cells_y = int64_t{grid.height} + 1;
+
+  VertexStore store;
+  // Vertex ids of the horizontal edges at the bottom (row J) and top (row
+  // J + 1) of the current cell row, and of the vertical edges of row J.
+  std::vector<uint32_t> bottom(cells_x, kNone), top(cells_x, kNone), vertical(cells_x + 1, kNone);
+  std::vector<double> row0(cells_x + 1), row1(cells_x + 1);
+  for (int64_t I = 0; I <= cells_x; ++I) row1[I] = field.Value(I, 0);
+
+  for (int64_t J = 0; J < cells_y; ++J) {
+    std::swap(row0, row1);
+    for (int64_t I = 0; I <= cells_x; ++I) row1[I] = field.Value(I, J + 1);
+    std::swap(bottom, top);
+    std::fill(top.begin(), top.end(), kNone);
+    std::fill(vertical.begin(), vertical.end(), kNone);
+
+    for (int64_t I = 0; I < cells_x; ++I) {
+      // Corners counter-clockwise: c0 (I, J), c1 (I+1, J), c2 (I+1, J+1),
+      // c3 (I, J+1); edge k runs from corner k to corner k + 1.
+      const double v[4] = {row0[I], row0[I + 1], row1[I + 1], row1[I]};
+      const bool up[4] = {v[0] >= 0.0, v[1] >= 0.0, v[2] >= 0.0, v[3] >= 0.0};
+      const int mask = up[0] | (up[1] << 1) | (up[2] << 2) | (up[3] << 3);
+      if (mask == 0 || mask == 15) continue;
+
+      const int64_t ci[4] = {I, I + 1, I + 1, I};
+      const int64_t cj[4] = {J, J, J + 1, J + 1};
+      uint32_t* slot[4] = {&bottom[I], &vertical[I + 1], &top[I], &vertical[I]};
+      uint32_t edge_vertex[4] = {kNone, kNone, kNone, kNone};
+      for (int k = 0; k < 4; ++k) {
+        const int l = (k + 1) % 4;
+        if (up[k] == up[l]) continue;
+        if (*slot[k] == kNone) {
+          *slot[k] = store.Add(field, ci[k], cj[k], v[k], ci[l], cj[l], v[l]);
+        }
+        edge_vertex[k] = *slot[k];
+      }
+
+      // Edge k is a "start" when it runs from an above corner to a below one
+      // (the loop leaves the cell's above part there, with it on the left).
+      auto link = [&](int from_edge, int to_edge) {
+        store.next[edge_vertex[from_edge]] = edge_vertex[to_edge];
+      };
+      const bool saddle = mask == 5 || mask == 10;
+      if (!saddle) {
+        int start = -1, end = -1;
+        for (int k = 0; k < 4; ++k) {
+          const int l = (k + 1) % 4;
+          if (up[k] && !up[l]) start = k;
+          if (!up[k] && up[l]) end = k;
+        }
+        link(start, end);
+        continue;
+      }
+      // Asymptotic decider on the shifted values (clamped so the products
+      // stay finite; only the sign of the result matters).
+      double c[4];
+      for (int k = 0; k < 4; ++k) c[k] = std::clamp(v[k], -1e100, 1e100);
+      const double denom = c[0] + c[2] - c[1] - c[3];
+      const double saddle_value =
+          denom != 0.0 ? (c[0] * c[2] - c[1] * c[3]) / denom : 0.25 * (c[0] + c[1] + c[2] + c[3]);
+      const bool above_joined = saddle_value >= 0.0;
+      for (int k = 0; k < 4; ++k) {
+        const int l = (k + 1) % 4;
+        if (!(up[k] && !up[l])) continue;
+        link(k, above_joined ? (k + 1) % 4 : (k + 3) % 4);
+      }
+    }
+  }
+
+  // Follow next[] around every cycle. Every vertex has exactly one successor
+  // and one predecessor (its edge's two cells), so every chain closes.
+  std::vector<ContourLoop> loops;
+  std::vector<uint8_t> seen(store.vertices.size(), 0);
+  for (uint32_t first = 0; first < store.vertices.size(); ++first) {
+    if (seen[first]) continue;
+    ContourLoop loop;
+    uint32_t at = first;
+    while (at != kNone && !seen[at]) {
+      seen[at] = 1;
+      loop.vertices.push_back(store.vertices[at]);
+      at = store.next[at];
+    }
+    if (at != first || loop.vertices.size() < 3) continue;  // cannot happen; defensive
+    double twice_area = 0.0;
+    const Vec2 o = loop.vertices[0].point;  // shoelace about a vertex: no cancellation
+    for (size_t k = 1; k + 1 < loop.vertices.size(); ++k) {
+      twice_area += Cross(loop.vertices[k].point - o, loop.vertices[k + 1].point - o);
+    }
+    loop.signed_area = 0.5 * twice_area;
+    loops.push_back(std::move(loop));
+  }
+  return loops;
+}
+
+}  // namespace pocketing

@@ -122,8 +122,7 @@ using StopRequested = std::function<bool()>;
 // min(R, S)/4 for kExact (the grid only decides topology there) and
 // min(R, S)/16 otherwise, raised as needed so the grid has at most
 // `max_nodes` nodes.
-double ChooseGridResolution(const Box& bounds, const ToolpathOptions& options,
-                            uint64_t max_nodes);
+double ChooseGridResolution(const Box& bounds, const ToolpathOptions& options, uint64_t max_nodes);
 
 // PlanGrid returns the grid a job would use (resolution chosen as above when
 // options.grid_resolution is 0). Allocates nothing.
@@ -134,8 +133,8 @@ Grid PlanGrid(const Box& bounds, const ToolpathOptions& options, uint64_t max_no
 // InvalidArgument for options out of range, or Cancelled when the sink or
 // `stop` asked to stop. Never aborts the process.
 absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
-                                                 const ToolpathOptions& options,
-                                                 const Grid& grid, const LevelSink& sink,
+                                                 const ToolpathOptions& options, const Grid& grid,
+                                                 const LevelSink& sink,
                                                  const StopRequested& stop = nullptr);
 
 }  // namespace pocketing

@@ -1,7 +1,7 @@
 # Core unit tests: one test file per core module.
 function(pocketing_core_test name)
   add_executable(${name} ${name}.cc)
-  target_link_libraries(${name} PRIVATE pocketing_core GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE pocketing_core pocketing_fixtures GTest::gtest_main)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS core)
 endfunction()
 

@@ -1,2 +1,176 @@
+// Copyright 2026 The pocketing Authors. Licensed under the Apache License 2.0.
+
+#include "core/fast_marcher.h"
+
 #include <gtest/gtest.h>
-TEST(Placeholder, Empty) {}
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <vector>
+
+#include "tests/testing/fixtures.h"
+
+namespace pocketing {
+namespace {
+
+using testing::FieldError;
+using testing::PointSourceError;
+using testing::PointSourceGrid;
+using testing::SeedPointSource;
+
+FieldError MarchPointSource(Scheme scheme, double h) {
+  const Vec2 source{25.0, 25.0};
+  const Feature point = testing::PointSourceFeature(source);
+  FastMarcher marcher(PointSourceGrid(50.0, h), scheme, std::span<const Feature>(&point, 1));
+  SeedPointSource(marcher, source);
+  EXPECT_TRUE(marcher.MarchUntil(std::numeric_limits<double>::infinity()));
+  EXPECT_TRUE(marcher.done());
+  return PointSourceError(marcher, source);
+}
+
+// The paper's Table 1 (FMM column: mean, max) for the point source in the
+// middle of a 50 x 50 box.
+struct Table1Row {
+  double h, mean, max;
+};
+constexpr Table1Row kTable1[] = {
+    {1.0, 0.226, 0.447}, {0.5, 0.145, 0.289}, {0.25, 0.090, 0.180}, {0.1, 0.046, 0.08}};
+
+TEST(FastMarcherTest, PointSourceMatchesTable1) {
+  for (const Table1Row& row : kTable1) {
+    const FieldError axis = MarchPointSource(Scheme::kAxis, row.h);
+    const FieldError multi = MarchPointSource(Scheme::kMultiStencil, row.h);
+    std::printf(
+        "h=%.2f axis mean %.4f max %.4f | multi_stencil mean %.4f max %.4f | paper %.3f %.3f\n",
+        row.h, axis.mean, axis.max, multi.mean, multi.max, row.mean, row.max);
+    EXPECT_LT(multi.mean, axis.mean) << "h=" << row.h;
+    EXPECT_LT(multi.max, axis.max) << "h=" << row.h;
+    EXPECT_LE(multi.mean, 1.25 * row.mean) << "h=" << row.h;
+    EXPECT_LE(multi.max, 1.25 * row.max) << "h=" << row.h;
+  }
+}
+
+TEST(FastMarcherTest, ExactSchemeIsExactForAPointSource) {
+  for (double h : {1.0, 0.25}) {
+    const FieldError exact = MarchPointSource(Scheme::kExact, h);
+    EXPECT_LT(exact.max, 1e-12 * 50.0) << "h=" << h;
+  }
+}
+
+TEST(FastMarcherTest, ErrorShrinksWithH) {
+  for (Scheme scheme : {Scheme::kAxis, Scheme::kMultiStencil}) {
+    double previous = std::numeric_limits<double>::infinity();
+    for (const Table1Row& row : kTable1) {
+      const double max = MarchPointSource(scheme, row.h).max;
+      EXPECT_LT(max, previous) << SchemeName(scheme) << " h=" << row.h;
+      previous = max;
+    }
+  }
+}
+
+// A first-order upwind scheme never undershoots the distance to a point source
+// from exact seeds: every value is at least the exact distance (it is the
+// length of some grid-constrained path).
+TEST(FastMarcherTest, ValuesNeverBelowTheExactDistance) {
+  const Vec2 source{25.0, 25.0};
+  const Feature point = testing::PointSourceFeature(source);
+  for (Scheme scheme : {Scheme::kAxis, Scheme::kMultiStencil, Scheme::kExact}) {
+    FastMarcher marcher(PointSourceGrid(50.0, 0.5), scheme, std::span<const Feature>(&point, 1));
+    SeedPointSource(marcher, source);
+    marcher.MarchUntil(std::numeric_limits<double>::infinity());
+    const Grid& g = marcher.grid();
+    for (uint32_t n = 0; n < g.node_count(); ++n) {
+      ASSERT_GE(marcher.values()[n], Distance(g.PositionOf(n), source) - 1e-12)
+          << SchemeName(scheme) << " node " << n;
+    }
+  }
+}
+
+TEST(FastMarcherTest, MarchUntilFinalizesEverythingUpToTheLimit) {
+  const Vec2 source{25.0, 25.0};
+  const Feature point = testing::PointSourceFeature(source);
+  FastMarcher full(PointSourceGrid(50.0, 0.5), Scheme::kMultiStencil,
+                   std::span<const Feature>(&point, 1));
+  SeedPointSource(full, source);
+  full.MarchUntil(std::numeric_limits<double>::infinity());
+
+  FastMarcher part(PointSourceGrid(50.0, 0.5), Scheme::kMultiStencil,
+                   std::span<const Feature>(&point, 1));
+  SeedPointSource(part, source);
+  const double limit = 10.0;
+  ASSERT_TRUE(part.MarchUntil(limit));
+  EXPECT_GT(part.front(), limit);
+  EXPECT_FALSE(part.done());
+  EXPECT_LE(part.max_value(), limit);
+  // Every node the full march puts at or below the limit already has its
+  // final value; every other node is still above the limit.
+  uint64_t final_nodes = 0;
+  for (uint32_t n = 0; n < full.grid().node_count(); ++n) {
+    if (full.values()[n] <= limit) {
+      ASSERT_EQ(part.values()[n], full.values()[n]) << n;
+      ++final_nodes;
+    } else {
+      ASSERT_GT(part.values()[n], limit) << n;
+    }
+  }
+  EXPECT_GT(final_nodes, 1000u);
+}
+
+TEST(FastMarcherTest, NonPositiveSeedsAreNeverCrossed) {
+  // A ring of zero-valued seeds around the centre of a 21 x 21 grid, a
+  // positive seed inside: nothing outside the ring is reached.
+  Grid g;
+  g.h = 1.0;
+  g.width = g.height = 21;
+  FastMarcher marcher(g, Scheme::kMultiStencil, {});
+  for (uint32_t k = 5; k <= 15; ++k) {
+    for (uint32_t n : {g.Index(k, 5), g.Index(k, 15), g.Index(5, k), g.Index(15, k)}) {
+      marcher.Seed(n, 0.0);
+    }
+  }
+  marcher.Seed(g.Index(10, 10), 5.0);
+  marcher.MarchUntil(std::numeric_limits<double>::infinity());
+  EXPECT_TRUE(marcher.done());
+  for (uint32_t j = 0; j < g.height; ++j) {
+    for (uint32_t i = 0; i < g.width; ++i) {
+      const double v = marcher.values()[g.Index(i, j)];
+      if (i < 5 || i > 15 || j < 5 || j > 15) {
+        EXPECT_EQ(v, kUnreached) << i << "," << j;
+      } else if (i > 5 && i < 15 && j > 5 && j < 15) {
+        // Inside: reached from the positive seed (and never from the
+        // zero seeds, which do not expand).
+        EXPECT_GT(v, 0.0) << i << "," << j;
+        EXPECT_TRUE(std::isfinite(v)) << i << "," << j;
+      }
+    }
+  }
+  EXPECT_EQ(marcher.marched_count(), 9u * 9u - 1u);
+}
+
+TEST(FastMarcherTest, StopRequestedStopsTheMarch) {
+  const Vec2 source{25.0, 25.0};
+  const Feature point = testing::PointSourceFeature(source);
+  FastMarcher marcher(PointSourceGrid(50.0, 0.1), Scheme::kAxis,
+                      std::span<const Feature>(&point, 1));
+  SeedPointSource(marcher, source);
+  int polls = 0;
+  EXPECT_FALSE(marcher.MarchUntil(std::numeric_limits<double>::infinity(),
+                                  [&polls] { return ++polls == 3; }));
+  EXPECT_EQ(polls, 3);
+  EXPECT_FALSE(marcher.done());
+  EXPECT_LT(marcher.marched_count(), marcher.grid().node_count());
+}
+
+TEST(FastMarcherTest, SeedingTwiceKeepsTheSmallerMagnitude) {
+  Grid g;
+  g.width = g.height = 3;
+  FastMarcher marcher(g, Scheme::kAxis, {});
+  marcher.Seed(4, 2.0);
+  marcher.Seed(4, 1.5);
+  marcher.Seed(4, 1.75);
+  EXPECT_EQ(marcher.values()[4], 1.5);
+}
+
+}  // namespace
+}  // namespace pocketing

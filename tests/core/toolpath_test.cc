@@ -1,2 +1,295 @@
+// Copyright 2026 The pocketing Authors. Licensed under the Apache License 2.0.
+
+#include "core/toolpath.h"
+
 #include <gtest/gtest.h>
-TEST(Placeholder, Empty) {}
+
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <numbers>
+#include <vector>
+
+#include "core/contour.h"
+#include "tests/testing/fixtures.h"
+
+namespace pocketing {
+namespace {
+
+using testing::CircleLoop;
+using testing::RectangleLoop;
+
+struct Run {
+  absl::Status status;
+  ToolpathSummary summary;
+  std::vector<OffsetLevel> levels;
+};
+
+Run Generate(const Pocket& pocket, const ToolpathOptions& options) {
+  Run run;
+  const auto defects = CheckPocket(pocket, options.tolerance);
+  EXPECT_TRUE(defects.empty()) << defects.front().message;
+  const Boundary boundary = Boundary::Build(pocket, options.tolerance);
+  const Grid grid = PlanGrid(boundary.bounds(), options, uint64_t{1} << 26);
+  auto result = GenerateToolpath(boundary, options, grid, [&run](OffsetLevel&& level) {
+    run.levels.push_back(std::move(level));
+    return true;
+  });
+  run.status = result.status();
+  if (result.ok()) run.summary = *result;
+  return run;
+}
+
+ToolpathOptions Options(Scheme scheme, double r, double s, double h) {
+  ToolpathOptions o;
+  o.scheme = scheme;
+  o.tool_radius = r;
+  o.stepover = s;
+  o.grid_resolution = h;
+  return o;
+}
+
+struct Topology {
+  int outers;
+  int holes;
+};
+
+std::vector<Topology> TopologyOf(const Run& run) {
+  std::vector<Topology> t;
+  for (const OffsetLevel& level : run.levels) {
+    Topology c{0, 0};
+    for (const Contour& contour : level.contours) (contour.is_hole ? c.holes : c.outers)++;
+    t.push_back(c);
+  }
+  return t;
+}
+
+void ExpectTopology(const Run& run, const std::vector<Topology>& expected, const char* what) {
+  const auto got = TopologyOf(run);
+  ASSERT_EQ(got.size(), expected.size()) << what;
+  for (size_t k = 0; k < got.size(); ++k) {
+    EXPECT_EQ(got[k].outers, expected[k].outers) << what << " level " << k;
+    EXPECT_EQ(got[k].holes, expected[k].holes) << what << " level " << k;
+  }
+}
+
+// Returns the largest |phi_exact(v) - offset| over every vertex, and checks
+// the contour invariants: offsets R + kS, outer loops counter-clockwise, holes
+// clockwise, no repeated consecutive points.
+double MaxVertexError(const Run& run, const ToolpathOptions& o,
+                      const std::function<double(Vec2)>& exact) {
+  double worst = 0.0;
+  for (size_t k = 0; k < run.levels.size(); ++k) {
+    const OffsetLevel& level = run.levels[k];
+    EXPECT_EQ(level.index, k);
+    EXPECT_DOUBLE_EQ(level.offset, o.tool_radius + k * o.stepover);
+    for (const Contour& c : level.contours) {
+      EXPECT_GE(c.points.size(), 3u);
+      EXPECT_EQ(SignedArea(c.points) < 0.0, c.is_hole);
+      for (size_t i = 0; i < c.points.size(); ++i) {
+        EXPECT_NE(c.points[i], c.points[(i + 1) % c.points.size()]);
+        worst = std::max(worst, std::abs(exact(c.points[i]) - level.offset));
+      }
+    }
+  }
+  return worst;
+}
+
+TEST(ToolpathTest, Fig10LevelsAndLoopsMatchTheExactOffsets) {
+  // R = 11, S = 22: levels at 11, 33, 55, 77, 99; the largest distance is
+  // 103.5 (between the islands, above and below), so 121 is beyond it.
+  const std::vector<Topology> expected = {{1, 2}, {1, 2}, {1, 0}, {2, 0}, {2, 0}};
+  for (Scheme scheme : {Scheme::kAxis, Scheme::kMultiStencil, Scheme::kExact}) {
+    for (double h : {2.0, 1.0}) {
+      const ToolpathOptions o = Options(scheme, 11.0, 22.0, h);
+      const Run run = Generate(testing::Fig10Pocket(), o);
+      ASSERT_TRUE(run.status.ok()) << run.status;
+      ExpectTopology(run, expected, SchemeName(scheme));
+      const double err = MaxVertexError(run, o, testing::Fig10Distance);
+      std::printf("fig10 %s h=%g: max vertex error %.4g (%.3g h)\n", SchemeName(scheme), h, err,
+                  err / h);
+      // First-order schemes: the paper bounds the error by h; we assert it
+      // (Table 1's max error at h = 1 is 0.447 within 35 units of the
+      // source; here fronts travel 100 units).
+      EXPECT_LE(err, scheme == Scheme::kAxis ? 1.0 * h : 0.5 * h) << SchemeName(scheme);
+      EXPECT_NEAR(run.summary.max_distance, 103.5, scheme == Scheme::kExact ? 1.5 * h : 2 * h);
+      EXPECT_EQ(run.summary.level_count, 5u);
+    }
+  }
+}
+
+TEST(ToolpathTest, Fig10ParentsFollowTheRegionComponents) {
+  const Run run = Generate(testing::Fig10Pocket(), Options(Scheme::kMultiStencil, 11, 22, 1.0));
+  ASSERT_EQ(run.levels.size(), 5u);
+  for (const Contour& c : run.levels[0].contours) EXPECT_EQ(c.parent, -1);
+  for (size_t k = 1; k < run.levels.size(); ++k) {
+    for (const Contour& c : run.levels[k].contours) {
+      ASSERT_GE(c.parent, 0);
+      ASSERT_LT(c.parent, static_cast<int>(run.levels[k - 1].contours.size()));
+      const Contour& parent = run.levels[k - 1].contours[c.parent];
+      EXPECT_FALSE(parent.is_hole);
+      EXPECT_TRUE(ContainsPoint(parent.points, c.points[0]));
+    }
+  }
+  // The split at level 3: the two outer loops have the same parent, and at
+  // level 4 each has its own.
+  EXPECT_EQ(run.levels[3].contours[0].parent, run.levels[3].contours[1].parent);
+  EXPECT_NE(run.levels[4].contours[0].parent, run.levels[4].contours[1].parent);
+}
+
+// A dumbbell: two 100 x 100 squares joined by a 20-wide neck. The neck
+// closes at offset 10: one loop before, two after.
+Pocket Dumbbell() {
+  Pocket p;
+  const Vec2 pts[] = {{0, 0},     {100, 0},   {100, 40}, {140, 40}, {140, 0},   {240, 0},
+                      {240, 100}, {140, 100}, {140, 60}, {100, 60}, {100, 100}, {0, 100}};
+  for (int k = 0; k < 12; ++k) p.boundary.segments.push_back(Line{pts[k], pts[(k + 1) % 12]});
+  return p;
+}
+
+TEST(ToolpathTest, DumbbellSplitsWhereTheNeckCloses) {
+  // Levels 4, 8 | 12, 16, ..., 48 (max distance 50 at the squares' centres).
+  std::vector<Topology> expected = {{1, 0}, {1, 0}};
+  for (int k = 2; k < 12; ++k) expected.push_back({2, 0});
+  for (Scheme scheme : {Scheme::kAxis, Scheme::kMultiStencil, Scheme::kExact}) {
+    const Run run = Generate(Dumbbell(), Options(scheme, 4, 4, 0.5));
+    ASSERT_TRUE(run.status.ok());
+    ExpectTopology(run, expected, SchemeName(scheme));
+  }
+}
+
+TEST(ToolpathTest, TwoIslandsMergeThenJoinTheWalls) {
+  // Circles of radius 20 at (100, 150) and (200, 150) in [0, 300]^2: their
+  // offsets merge at 30 (gap 60), reach the side walls at 40 (gap 80), and
+  // the largest distance is 72.35 (at (150, 72.35) and its mirror).
+  Pocket p;
+  p.boundary = RectangleLoop(0, 0, 300, 300);
+  p.islands.push_back(CircleLoop({100, 150}, 20));
+  p.islands.push_back(CircleLoop({200, 150}, 20));
+  const std::vector<Topology> expected = {{1, 2}, {1, 2}, {1, 2}, {1, 1}, {2, 0}, {2, 0}, {2, 0}};
+  for (Scheme scheme : {Scheme::kAxis, Scheme::kMultiStencil, Scheme::kExact}) {
+    const Run run = Generate(p, Options(scheme, 5, 10, 1.0));
+    ASSERT_TRUE(run.status.ok());
+    ExpectTopology(run, expected, SchemeName(scheme));
+  }
+}
+
+TEST(ToolpathTest, ThinWallKeepsTheToolOutOfAGapItDoesNotFit) {
+  // An island 0.3 from the left wall (less than h): the gap is too narrow for
+  // the tool, so the first level (R = 2) is one outer loop around the island
+  // and the wall together, and no vertex comes closer than R to either.
+  Pocket p;
+  p.boundary = RectangleLoop(0, 0, 100, 100);
+  p.islands.push_back(RectangleLoop(0.3, 30, 40, 70));
+  for (Scheme scheme : {Scheme::kAxis, Scheme::kMultiStencil, Scheme::kExact}) {
+    const ToolpathOptions o = Options(scheme, 2.0, 2.0, 1.0);
+    const Run run = Generate(p, o);
+    ASSERT_TRUE(run.status.ok());
+    ASSERT_FALSE(run.levels.empty());
+    EXPECT_EQ(TopologyOf(run)[0].outers, 1) << SchemeName(scheme);
+    EXPECT_EQ(TopologyOf(run)[0].holes, 0) << SchemeName(scheme);
+    const auto exact = [](Vec2 q) {
+      return std::min(
+          {q.x, 100 - q.x, q.y, 100 - q.y, testing::RectangleDistance(q, 0.3, 30, 40, 70)});
+    };
+    EXPECT_LE(MaxVertexError(run, o, exact), 0.5) << SchemeName(scheme);
+  }
+}
+
+TEST(ToolpathTest, CirclePocketLevelsAreConcentricCircles) {
+  Pocket p;
+  p.boundary = CircleLoop({50, 50}, 40);
+  const ToolpathOptions o = Options(Scheme::kMultiStencil, 3, 5, 0.5);
+  const Run run = Generate(p, o);
+  ASSERT_TRUE(run.status.ok());
+  // Offsets 3, 8, ..., 38 (< 40).
+  ASSERT_EQ(run.levels.size(), 8u);
+  for (const OffsetLevel& level : run.levels) ASSERT_EQ(level.contours.size(), 1u);
+  const double err = MaxVertexError(run, o, [](Vec2 q) { return 40.0 - Distance(q, {50, 50}); });
+  EXPECT_LE(err, 0.5 * 0.5);
+}
+
+TEST(ToolpathTest, MaxLevelsCapsTheLevels) {
+  ToolpathOptions o = Options(Scheme::kMultiStencil, 11, 22, 2.0);
+  o.max_levels = 2;
+  const Run run = Generate(testing::Fig10Pocket(), o);
+  ASSERT_TRUE(run.status.ok());
+  EXPECT_EQ(run.levels.size(), 2u);
+  EXPECT_EQ(run.summary.level_count, 2u);
+  // The march stopped early: fewer nodes than the region has.
+  const Run full = Generate(testing::Fig10Pocket(), Options(Scheme::kMultiStencil, 11, 22, 2.0));
+  EXPECT_LT(run.summary.marched_nodes, full.summary.marched_nodes);
+}
+
+TEST(ToolpathTest, ToolTooLargeGivesNoLevelsAndAWarning) {
+  Pocket p;
+  p.boundary = RectangleLoop(0, 0, 10, 10);
+  const Run run = Generate(p, Options(Scheme::kMultiStencil, 6, 6, 0.5));
+  ASSERT_TRUE(run.status.ok());
+  EXPECT_TRUE(run.levels.empty());
+  ASSERT_EQ(run.summary.warnings.size(), 1u);
+  EXPECT_NE(run.summary.warnings[0].find("does not fit"), std::string::npos);
+}
+
+TEST(ToolpathTest, SinkReturningFalseCancels) {
+  const Boundary b = Boundary::Build(testing::Fig10Pocket(), 1e-3);
+  const ToolpathOptions o = Options(Scheme::kMultiStencil, 11, 22, 2.0);
+  int calls = 0;
+  auto result = GenerateToolpath(b, o, PlanGrid(b.bounds(), o, 1u << 26),
+                                 [&calls](OffsetLevel&&) { return ++calls < 2; });
+  EXPECT_EQ(result.status().code(), absl::StatusCode::kCancelled);
+  EXPECT_EQ(calls, 2);
+}
+
+TEST(ToolpathTest, StopRequestedCancels) {
+  const Boundary b = Boundary::Build(testing::Fig10Pocket(), 1e-3);
+  const ToolpathOptions o = Options(Scheme::kMultiStencil, 11, 22, 0.5);
+  auto result = GenerateToolpath(
+      b, o, PlanGrid(b.bounds(), o, 1u << 26), [](OffsetLevel&&) { return true; },
+      [] { return true; });
+  EXPECT_EQ(result.status().code(), absl::StatusCode::kCancelled);
+}
+
+TEST(ToolpathTest, BadOptionsAreInvalidArgument) {
+  const Boundary b = Boundary::Build(testing::Fig10Pocket(), 1e-3);
+  const Grid grid = GridFor(b.bounds(), 2.0);
+  auto sink = [](OffsetLevel&&) { return true; };
+  struct Case {
+    const char* what;
+    std::function<void(ToolpathOptions&)> mutate;
+  };
+  const Case cases[] = {
+      {"tool_radius", [](ToolpathOptions& o) { o.tool_radius = 0; }},
+      {"tool_radius", [](ToolpathOptions& o) { o.tool_radius = std::nan(""); }},
+      {"stepover", [](ToolpathOptions& o) { o.stepover = -1; }},
+      {"stepover", [](ToolpathOptions& o) { o.stepover = 23; }},
+      {"boundary_sample_ratio", [](ToolpathOptions& o) { o.boundary_sample_ratio = 1.5; }},
+      {"tolerance", [](ToolpathOptions& o) { o.tolerance = 0; }},
+      {"scheme", [](ToolpathOptions& o) { o.scheme = static_cast<Scheme>(7); }},
+  };
+  for (const Case& c : cases) {
+    ToolpathOptions o = Options(Scheme::kMultiStencil, 11, 22, 2.0);
+    c.mutate(o);
+    auto result = GenerateToolpath(b, o, grid, sink);
+    EXPECT_EQ(result.status().code(), absl::StatusCode::kInvalidArgument) << c.what;
+    EXPECT_NE(result.status().message().find(c.what), std::string::npos) << c.what;
+  }
+  auto result = GenerateToolpath(b, Options(Scheme::kMultiStencil, 11, 22, 2.0), Grid{}, sink);
+  EXPECT_EQ(result.status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST(ToolpathTest, ChooseGridResolutionRespectsTheNodeLimit) {
+  const Box box{{0, 0}, {500, 500}};
+  ToolpathOptions o = Options(Scheme::kExact, 11, 22, 0);
+  EXPECT_DOUBLE_EQ(ChooseGridResolution(box, o, uint64_t{1} << 40), 11.0 / 4.0);
+  o.scheme = Scheme::kMultiStencil;
+  EXPECT_DOUBLE_EQ(ChooseGridResolution(box, o, uint64_t{1} << 40), 11.0 / 16.0);
+  const double h = ChooseGridResolution(box, o, 10000);
+  EXPECT_LE(GridNodeCount(box, h), 10000.0);
+  EXPECT_GT(GridNodeCount(box, h / 1.05), 10000.0);
+  const Grid g = PlanGrid(box, o, 10000);
+  EXPECT_LE(g.node_count(), 10000u);
+}
+
+}  // namespace
+}  // namespace pocketing

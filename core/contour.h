@@ -1,0 +1,69 @@
+// Copyright 2026 The pocketing Authors. Licensed under the Apache License 2.0.
+//
+// contour.h: marching squares (paper section 3.3): the closed loops where a
+// grid field crosses a level.
+//
+// A node is "above" when its value is >= level, "below" otherwise. Each cell
+// edge joining a below node a and an above node b holds one vertex, at the
+// linear interpolation a + s·(b - a), s = (level - v_a) / (v_b - v_a), clamped
+// to [1e-6, 1 - 1e-6] so that a vertex never sits exactly on a node (two
+// vertices are never equal). Each cell joins its vertices pairwise inside it.
+//
+// Saddle cells (above and below corners alternating) are decided by the
+// asymptotic decider: the value at the saddle point of the cell's bilinear
+// interpolant, (v00·v11 - v10·v01) / (v00 + v11 - v10 - v01), joins the above
+// corners when it is >= level and separates them otherwise. Each cell decides
+// alone, yet the result is consistent: vertices live on edges, which cells
+// share, and the decider agrees with the topology of the bilinear
+// interpolant, whose two branches in a saddle cell are disjoint.
+//
+// Every loop is closed, has no repeated point and does not intersect itself or
+// another loop. Loops run with the above side on their left: a loop around an
+// above region runs counter-clockwise, a loop around a below region (a hole)
+// clockwise.
+
+#ifndef POCKETING_CORE_CONTOUR_H_
+#define POCKETING_CORE_CONTOUR_H_
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "core/grid.h"
+#include "core/vec2.h"
+
+namespace pocketing {
+
+// ContourVertex is a vertex of a traced loop: its position and the grid edge
+// it lies on, `below` and `above` being the edge's nodes on either side of the
+// level.
+struct ContourVertex {
+  Vec2 point;
+  uint32_t below = 0;
+  uint32_t above = 0;
+};
+
+// ContourLoop is one closed loop (the last vertex joins the first).
+struct ContourLoop {
+  std::vector<ContourVertex> vertices;
+  // signed_area is the shoelace area: > 0 counter-clockwise (an outer loop).
+  double signed_area = 0.0;
+};
+
+// TraceContours returns every loop of `values` (one per node of `grid`) at
+// `level`. Non-finite values count as far above (+inf) or far below (-inf,
+// NaN).
+std::vector<ContourLoop> TraceContours(const Grid& grid, std::span<const double> values,
+                                       double level);
+
+// SignedArea returns the shoelace area of a closed polygon (> 0: counter-
+// clockwise).
+double SignedArea(std::span<const Vec2> points);
+
+// ContainsPoint reports whether p is inside the closed polygon (crossing
+// number; points on the polygon may go either way).
+bool ContainsPoint(std::span<const Vec2> polygon, Vec2 p);
+
+}  // namespace pocketing
+
+#endif  // POCKETING_CORE_CONTOUR_H_

@@ -1,0 +1,3 @@
+# levels_demo: the solver on the paper's Fig. 10 pocket, printing each level.
+add_executable(levels_demo levels_demo.cc)
+target_link_libraries(levels_demo PRIVATE pocketing_core pocketing_fixtures)

@@ -1,0 +1,98 @@
+// Copyright 2026 The pocketing Authors. Licensed under the Apache License 2.0.
+
+#include "tests/testing/fixtures.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace pocketing::testing {
+
+Grid PointSourceGrid(double side, double h) {
+  Grid grid;
+  grid.origin = {0.0, 0.0};
+  grid.h = h;
+  grid.width = static_cast<uint32_t>(std::llround(side / h)) + 1;
+  grid.height = grid.width;
+  return grid;
+}
+
+Feature PointSourceFeature(Vec2 source) {
+  Feature f;
+  f.kind = FeatureKind::kLine;
+  f.a = source;
+  f.b = source;
+  return f;
+}
+
+void SeedPointSource(FastMarcher& marcher, Vec2 source) {
+  const Grid& g = marcher.grid();
+  const auto ci = static_cast<uint32_t>(std::floor((source.x - g.origin.x) / g.h + 1e-9));
+  const auto cj = static_cast<uint32_t>(std::floor((source.y - g.origin.y) / g.h + 1e-9));
+  for (uint32_t dj = 0; dj <= 1; ++dj) {
+    for (uint32_t di = 0; di <= 1; ++di) {
+      const uint32_t i = std::min(ci + di, g.width - 1);
+      const uint32_t j = std::min(cj + dj, g.height - 1);
+      marcher.Seed(g.Index(i, j), Distance(g.Position(i, j), source), 0, 0.0);
+    }
+  }
+}
+
+FieldError PointSourceError(const FastMarcher& marcher, Vec2 source) {
+  const Grid& g = marcher.grid();
+  FieldError e;
+  double sum = 0.0;
+  for (uint32_t j = 0; j < g.height; ++j) {
+    for (uint32_t i = 0; i < g.width; ++i) {
+      const double err =
+          std::abs(marcher.values()[g.Index(i, j)] - Distance(g.Position(i, j), source));
+      sum += err;
+      e.max = std::max(e.max, err);
+      ++e.nodes;
+    }
+  }
+  e.mean = sum / static_cast<double>(e.nodes);
+  return e;
+}
+
+Loop RectangleLoop(double x0, double y0, double x1, double y1) {
+  Loop loop;
+  const Vec2 p[4] = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
+  for (int k = 0; k < 4; ++k) loop.segments.push_back(Line{p[k], p[(k + 1) % 4]});
+  return loop;
+}
+
+Loop CircleLoop(Vec2 center, double radius) {
+  Loop loop;
+  loop.segments.push_back(Arc{center, radius, 0.0, 2.0 * std::numbers::pi});
+  return loop;
+}
+
+Pocket Fig10Pocket() {
+  Pocket pocket;
+  pocket.boundary = RectangleLoop(0, 0, 500, 500);
+  pocket.islands.push_back(RectangleLoop(125, 200, 225, 300));
+  pocket.islands.push_back(RectangleLoop(300, 200, 400, 300));
+  return pocket;
+}
+
+double RectangleDistance(Vec2 p, double x0, double y0, double x1, double y1) {
+  const double dx = std::max({x0 - p.x, 0.0, p.x - x1});
+  const double dy = std::max({y0 - p.y, 0.0, p.y - y1});
+  return std::hypot(dx, dy);
+}
+
+double Fig10Distance(Vec2 p) {
+  const double inside = std::min({p.x, 500.0 - p.x, p.y, 500.0 - p.y});
+  if (inside <= 0.0) return inside;
+  const double d1 = RectangleDistance(p, 125, 200, 225, 300);
+  const double d2 = RectangleDistance(p, 300, 200, 400, 300);
+  if (d1 == 0.0 || d2 == 0.0) {
+    // Inside an island: minus the distance to its boundary.
+    const double x0 = d1 == 0.0 ? 125.0 : 300.0;
+    return -std::min({p.x - x0, x0 + 100.0 - p.x, p.y - 200.0, 300.0 - p.y});
+  }
+  return std::min({inside, d1, d2});
+}
+
+}  // namespace pocketing::testing

@@ -1,0 +1,73 @@
+// Copyright 2026 The pocketing Authors. Licensed under the Apache License 2.0.
+//
+// fixtures.h: the reference problems that the tests and the benchmarks share,
+// each with its exact answer where one exists.
+
+#ifndef POCKETING_TESTS_TESTING_FIXTURES_H_
+#define POCKETING_TESTS_TESTING_FIXTURES_H_
+
+#include <cstdint>
+#include <vector>
+
+#include "core/fast_marcher.h"
+#include "core/grid.h"
+#include "core/pocket.h"
+#include "core/toolpath.h"
+
+namespace pocketing::testing {
+
+// PointSourceGrid returns the grid of the paper's error analysis (section
+// 3.4.2): nodes at multiples of h covering the box [0, side]^2.
+Grid PointSourceGrid(double side, double h);
+
+// SeedPointSource seeds `marcher` as the paper's section 3.1 does for a point
+// source at `source`: the four corners of the cell the point falls in, each
+// with its exact distance. For Scheme::kExact the seeds carry feature 0, which
+// must be the degenerate line {source, source}.
+void SeedPointSource(FastMarcher& marcher, Vec2 source);
+
+// PointSourceFeature returns the degenerate line at `source`: the feature a
+// point source is measured to.
+Feature PointSourceFeature(Vec2 source);
+
+// FieldError is the error of a field against an exact one: the paper's L1
+// (max |T - T_exact|, Eq. 8) and L2 (mean |T - T_exact|, Eq. 9) over the nodes
+// compared.
+struct FieldError {
+  double mean = 0.0;
+  double max = 0.0;
+  uint64_t nodes = 0;
+};
+
+// PointSourceError compares a marched field with the exact distance to
+// `source` over every node of the grid.
+FieldError PointSourceError(const FastMarcher& marcher, Vec2 source);
+
+// RectangleLoop returns the axis-aligned rectangle [x0, x1] x [y0, y1] as four
+// lines, counter-clockwise.
+Loop RectangleLoop(double x0, double y0, double x1, double y1);
+
+// CircleLoop returns the full circle of `radius` about `center` as one arc.
+Loop CircleLoop(Vec2 center, double radius);
+
+// Fig10Pocket returns the paper's Fig. 10 pocket: the square [0, 500]^2 with
+// two 100 x 100 square islands, [125, 225] x [200, 300] and
+// [300, 400] x [200, 300]. The paper does not give the islands' positions;
+// ours are side by side at mid-height with unequal gaps (75 between the
+// islands, 125 and 100 to the side walls, 200 above and below) so that every
+// topological event happens at its own offset: the islands' offsets merge at
+// 37.5, join the right wall at 50 and the left wall at 62.5, which splits the
+// region in two.
+Pocket Fig10Pocket();
+
+// Fig10Distance returns the exact signed distance of Fig10Pocket() at p
+// (positive in the region), in closed form.
+double Fig10Distance(Vec2 p);
+
+// RectangleDistance returns the distance from p to the closed rectangle
+// [x0, x1] x [y0, y1] (0 inside).
+double RectangleDistance(Vec2 p, double x0, double y0, double x1, double y1);
+
+}  // namespace pocketing::testing
+
+#endif  // POCKETING_TESTS_TESTING_FIXTURES_H_
