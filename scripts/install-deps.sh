@@ -14,8 +14,8 @@ PACKAGES=(
   golang-github-gogo-googleapis-dev
   # Tests and benchmarks.
   libgtest-dev libgmock-dev googletest libbenchmark-dev
-  # Client input formats (BSD / Boost licensed).
-  libdime-dev libsvgpp-dev libboost-dev
+  # Client input formats (BSD / Boost / MIT licensed; libdime: tests only).
+  libdime-dev libsvgpp-dev libboost-dev libxml2-dev
   # Benchmark peers and plots (not linked into what ships).
   libpolyclipping-dev python3 python3-numpy python3-scikit-fmm python3-skimage
   python3-matplotlib python3-grpcio python3-yaml

@@ -1,0 +1,71 @@
+// Copyright 2026 The pocketing Authors. Licensed under the Apache License 2.0.
+//
+// drawing.h: what the drawing readers (DXF, SVG) return, and how a drawing
+// becomes requests.
+//
+// Units. The service never converts units (every length of a request is in
+// the request's unit), so the client decides them when it reads a drawing:
+// every reader returns millimetres unless DrawingOptions::keep_inches is set
+// and the drawing is in inches (DXF $INSUNITS = 1), in which case the
+// coordinates stay in inches and the result says kInch, so that the G-code
+// writer emits G20. Every other unit (feet, metres, micrometres, SVG px, pt,
+// ...) is converted to millimetres (an exact scale: arcs stay arcs, NURBS
+// weights are unchanged).
+
+#ifndef POCKETING_CLIENT_DRAWING_H_
+#define POCKETING_CLIENT_DRAWING_H_
+
+#include <string>
+#include <vector>
+
+#include "pocketing/v1/pocketing.pb.h"
+
+namespace pocketing::client {
+
+// LengthUnit is the unit a drawing's (and so a request's) lengths are in.
+enum class LengthUnit { kMillimetre, kInch };
+
+// LengthUnitName returns "mm" or "in".
+const char* LengthUnitName(LengthUnit unit);
+
+// DrawingOptions controls how a drawing is read.
+struct DrawingOptions {
+  // tolerance is how far apart (in the result's unit) two curve ends may be
+  // and still be joined into a loop; > 0. Use the request's tolerance.
+  double tolerance = 0.001;
+  // keep_inches keeps an inch drawing in inches instead of converting it to
+  // millimetres (see the file comment).
+  bool keep_inches = false;
+  // layers, when not empty, restricts a DXF to entities on these layers
+  // (exact, case-sensitive names). SVG ignores it.
+  std::vector<std::string> layers;
+};
+
+// ImportedDrawing is a drawing read into pockets.
+struct ImportedDrawing {
+  // pockets: one per outer loop (see client/internal/loop_assembly.h for the
+  // nesting rule), in the order their boundaries appear in the file.
+  std::vector<v1::Pocket> pockets;
+  // unit is the unit of every coordinate in `pockets`.
+  LengthUnit unit = LengthUnit::kMillimetre;
+  // source_unit says what the file declared and how it was read, for people
+  // ("$INSUNITS 1 (inches), converted to mm").
+  std::string source_unit;
+  // scale is the factor the file's coordinates were multiplied by.
+  double scale = 1.0;
+  // warnings lists what was read but not used (unsupported entities or
+  // elements, zero-length curves), one line each.
+  std::vector<std::string> warnings;
+};
+
+// RequestsForDrawing returns one request per pocket of `drawing`: a copy of
+// `settings` with the pocket set; when `settings.tolerance()` is 0 it is set to
+// `tolerance` (the value the loops were joined with, so the server accepts
+// their joints); with several pockets each label gets the suffix "#<k>"
+// (k from 1).
+std::vector<v1::GenerateToolpathRequest> RequestsForDrawing(
+    const ImportedDrawing& drawing, const v1::GenerateToolpathRequest& settings, double tolerance);
+
+}  // namespace pocketing::client
+
+#endif  // POCKETING_CLIENT_DRAWING_H_

@@ -1,0 +1,326 @@
+// Copyright 2026 The pocketing Authors. Licensed under the Apache License 2.0.
+
+#include "client/svg_output.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "absl/status/status.h"
+#include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "client/internal/curves.h"
+
+namespace pocketing::client {
+namespace {
+
+using internal::ToVec2;
+
+constexpr double kPi = std::numbers::pi;
+constexpr double kMarginPx = 24.0;
+constexpr double kLegendWidthPx = 300.0;
+
+// View maps drawing coordinates to picture pixels (y down).
+struct View {
+  Box box;
+  double scale = 1.0;
+  Vec2 Map(Vec2 p) const {
+    return {kMarginPx + (p.x - box.min.x) * scale, kMarginPx + (box.max.y - p.y) * scale};
+  }
+};
+
+std::string Escape(absl::string_view text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&apos;";
+        break;
+      default:
+        // XML 1.0 forbids most control characters.
+        if (static_cast<unsigned char>(c) >= 0x20 || c == '\t' || c == '\n') out += c;
+    }
+  }
+  return out;
+}
+
+// Viridis returns the viridis colour at t in [0, 1], interpolated linearly
+// between five of its samples.
+std::string Viridis(double t) {
+  static constexpr double kStops[5][3] = {
+      {68, 1, 84}, {59, 82, 139}, {33, 145, 140}, {94, 201, 98}, {253, 231, 37}};
+  t = std::clamp(std::isfinite(t) ? t : 0.0, 0.0, 1.0) * 4.0;
+  const int i = std::min(static_cast<int>(t), 3);
+  const double f = t - i;
+  int rgb[3];
+  for (int k = 0; k < 3; ++k) {
+    rgb[k] = static_cast<int>(std::lround(kStops[i][k] + f * (kStops[i + 1][k] - kStops[i][k])));
+  }
+  return absl::StrFormat("#%02x%02x%02x", rgb[0], rgb[1], rgb[2]);
+}
+
+void AppendPoint(absl::string_view command, Vec2 p, std::string* d) {
+  absl::StrAppendFormat(d, "%s%.3f %.3f ", command, p.x, p.y);
+}
+
+// AppendArc draws a circular arc (drawing coordinates) as SVG arcs of less
+// than a half turn each. A counter-clockwise arc in the drawing (y up) is
+// counter-clockwise on screen too, which is SVG's sweep-flag 0 (y down).
+void AppendArc(Vec2 center, double radius, double start, double sweep, const View& view,
+               std::string* d) {
+  const int pieces = std::max(1, static_cast<int>(std::ceil(std::abs(sweep) / (0.9 * kPi))));
+  const double r = radius * view.scale;
+  for (int i = 1; i <= pieces; ++i) {
+    const double a = start + sweep * i / pieces;
+    const Vec2 p = view.Map(center + radius * Vec2{std::cos(a), std::sin(a)});
+    absl::StrAppendFormat(d, "A%.3f %.3f 0 0 %d %.3f %.3f ", r, r, sweep > 0 ? 0 : 1, p.x, p.y);
+  }
+}
+
+void AppendLoop(const v1::Loop& loop, const View& view, std::string* d) {
+  if (loop.segments_size() == 0) return;
+  AppendPoint("M", view.Map(internal::StartPoint(loop.segments(0))), d);
+  for (const v1::Segment& s : loop.segments()) {
+    switch (s.curve_case()) {
+      case v1::Segment::kLine:
+        AppendPoint("L", view.Map(ToVec2(s.line().end())), d);
+        break;
+      case v1::Segment::kArc:
+        AppendArc(ToVec2(s.arc().center()), s.arc().radius(), s.arc().start_angle(),
+                  s.arc().sweep_angle(), view, d);
+        break;
+      case v1::Segment::kCubic: {
+        const v1::CubicBezier& c = s.cubic();
+        const Vec2 p1 = view.Map(ToVec2(c.p1())), p2 = view.Map(ToVec2(c.p2()));
+        const Vec2 p3 = view.Map(ToVec2(c.p3()));
+        absl::StrAppendFormat(d, "C%.3f %.3f %.3f %.3f %.3f %.3f ", p1.x, p1.y, p2.x, p2.y, p3.x,
+                              p3.y);
+        break;
+      }
+      case v1::Segment::kPolyline: {
+        const v1::Polyline& p = s.polyline();
+        for (int i = 0; i + 1 < p.points_size(); ++i) {
+          const Vec2 a = ToVec2(p.points(i)), b = ToVec2(p.points(i + 1));
+          const double bulge = i < p.bulges_size() ? p.bulges(i) : 0.0;
+          if (bulge == 0.0 || a == b) {
+            AppendPoint("L", view.Map(b), d);
+          } else {
+            const internal::BulgeArc arc = internal::ArcFromBulge(a, b, bulge);
+            AppendArc(arc.center, arc.radius, arc.start_angle, arc.sweep_angle, view, d);
+          }
+        }
+        break;
+      }
+      case v1::Segment::kNurbs: {
+        std::vector<Vec2> points;
+        internal::AppendFlattened(s, 0.1 / view.scale, &points);
+        for (Vec2 p : points) AppendPoint("L", view.Map(p), d);
+        break;
+      }
+      case v1::Segment::CURVE_NOT_SET:
+        break;
+    }
+  }
+  *d += "Z ";
+}
+
+std::string SchemeLabel(v1::Scheme scheme) {
+  std::string name = v1::Scheme_Name(scheme);
+  if (absl::StartsWith(name, "SCHEME_")) name = name.substr(7);
+  return absl::AsciiStrToLower(name);
+}
+
+}  // namespace
+
+absl::StatusOr<std::string> RenderToolpathSvg(
+    const v1::GenerateToolpathRequest& request,
+    const std::vector<v1::GenerateToolpathResponse>& responses, const SvgPictureOptions& options) {
+  const v1::Pocket& pocket = request.pocket();
+  if (pocket.boundary().segments_size() == 0) {
+    return absl::InvalidArgumentError("the request's pocket has no boundary to draw");
+  }
+  if (options.drawing_size_px < 16 || options.drawing_size_px > 20000) {
+    return absl::InvalidArgumentError("drawing_size_px must be in [16, 20000]");
+  }
+  std::vector<const v1::OffsetLevel*> levels;
+  const v1::JobAccepted* accepted = nullptr;
+  const v1::JobSummary* summary = nullptr;
+  for (const v1::GenerateToolpathResponse& r : responses) {
+    if (r.has_level()) levels.push_back(&r.level());
+    if (r.has_accepted()) accepted = &r.accepted();
+    if (r.has_summary()) summary = &r.summary();
+  }
+
+  // The box: a coarse pass sizes the tolerance of a fine one.
+  View view;
+  Box coarse = internal::PolygonBox(internal::FlattenLoop(pocket.boundary(), 1e300));
+  const double extent = std::max(coarse.width(), coarse.height());
+  const double fine = extent > 0.0 ? 1e-4 * extent : 1e-6;
+  view.box = internal::PolygonBox(internal::FlattenLoop(pocket.boundary(), fine));
+  for (const v1::OffsetLevel* level : levels) {
+    for (const v1::Contour& c : level->contours()) {
+      for (const v1::Point& p : c.points()) view.box.Extend(ToVec2(p));
+    }
+  }
+  const double size = std::max(view.box.width(), view.box.height());
+  view.scale = size > 0.0 ? options.drawing_size_px / size : 1.0;
+  const double draw_w = view.box.width() * view.scale + 2 * kMarginPx;
+  const double draw_h = view.box.height() * view.scale + 2 * kMarginPx;
+  const double legend_w = options.legend ? kLegendWidthPx : 0.0;
+  const double legend_h = 330.0 + 18.0 * (summary ? summary->warnings_size() : 0);
+  const double width = draw_w + legend_w;
+  const double height = std::max(draw_h, options.legend ? legend_h : 0.0);
+
+  double min_offset = 0.0, max_offset = 0.0;
+  for (size_t i = 0; i < levels.size(); ++i) {
+    const double o = levels[i]->offset();
+    min_offset = i == 0 ? o : std::min(min_offset, o);
+    max_offset = i == 0 ? o : std::max(max_offset, o);
+  }
+  auto ramp = [&](double offset) {
+    return Viridis(max_offset > min_offset ? (offset - min_offset) / (max_offset - min_offset)
+                                           : 0.0);
+  };
+
+  std::string svg;
+  absl::StrAppendFormat(&svg,
+                        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+                        "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" "
+                        "width=\"%.0f\" height=\"%.0f\" viewBox=\"0 0 %.0f %.0f\">\n",
+                        std::ceil(width), std::ceil(height), std::ceil(width), std::ceil(height));
+  const std::string title = !options.title.empty()
+                                ? options.title
+                                : (!request.label().empty() ? request.label() : "pocketing");
+  absl::StrAppend(&svg, "<title>", Escape(title), "</title>\n");
+  svg += "<defs><linearGradient id=\"ramp\" x1=\"0\" y1=\"0\" x2=\"1\" y2=\"0\">";
+  for (int i = 0; i <= 4; ++i) {
+    absl::StrAppendFormat(&svg, "<stop offset=\"%.2f\" stop-color=\"%s\"/>", i / 4.0,
+                          Viridis(i / 4.0));
+  }
+  svg += "</linearGradient></defs>\n";
+  absl::StrAppendFormat(&svg, "<rect width=\"%.0f\" height=\"%.0f\" fill=\"#ffffff\"/>\n",
+                        std::ceil(width), std::ceil(height));
+
+  // The pocket: the region is filled, islands cut out (even-odd), outlines
+  // dark.
+  std::string d;
+  AppendLoop(pocket.boundary(), view, &d);
+  for (const v1::Loop& island : pocket.islands()) AppendLoop(island, view, &d);
+  absl::StrAppend(&svg,
+                  "<path id=\"pocket\" fill=\"#dde6f0\" fill-rule=\"evenodd\" stroke=\"#1f2d3d\" "
+                  "stroke-width=\"1.5\" d=\"",
+                  d, "\"/>\n");
+
+  // The levels, one path each.
+  const double stroke = std::clamp(1.6 * options.drawing_size_px / 800.0, 0.5, 4.0);
+  svg += "<g id=\"levels\" fill=\"none\" stroke-linejoin=\"round\">\n";
+  for (const v1::OffsetLevel* level : levels) {
+    std::string path;
+    for (const v1::Contour& c : level->contours()) {
+      for (int i = 0; i < c.points_size(); ++i) {
+        AppendPoint(i == 0 ? "M" : "L", view.Map(ToVec2(c.points(i))), &path);
+      }
+      if (c.points_size() > 0) path += "Z ";
+    }
+    absl::StrAppendFormat(&svg,
+                          "<path class=\"level\" data-index=\"%d\" data-offset=\"%.9g\" "
+                          "stroke=\"%s\" stroke-width=\"%.2f\" d=\"%s\"/>\n",
+                          level->index(), level->offset(), ramp(level->offset()), stroke, path);
+  }
+  svg += "</g>\n";
+
+  if (options.legend) {
+    const char* unit = LengthUnitName(options.unit);
+    const double x = draw_w + 8.0;
+    double y = kMarginPx + 4.0;
+    auto line = [&](absl::string_view text, absl::string_view style = "") {
+      y += 20.0;
+      absl::StrAppendFormat(&svg, "<text x=\"%.0f\" y=\"%.0f\"%s>%s</text>\n", x, y, style,
+                            Escape(text));
+    };
+    absl::StrAppendFormat(&svg,
+                          "<g id=\"legend\" font-family=\"DejaVu Sans, Helvetica, Arial, "
+                          "sans-serif\" font-size=\"13\" fill=\"#1f2d3d\">\n");
+    line(title, " font-size=\"16\" font-weight=\"bold\"");
+    y += 6.0;
+    line(absl::StrFormat("tool radius R = %g %s", request.tool_radius(), unit));
+    line(absl::StrFormat("stepover S = %g %s", request.stepover(), unit));
+    if (levels.empty()) {
+      line("levels: none");
+    } else {
+      line(absl::StrFormat("levels: %d (offsets %g to %g %s)", levels.size(), min_offset,
+                           max_offset, unit));
+    }
+    if (accepted) {
+      line(absl::StrCat("scheme: ", SchemeLabel(accepted->scheme())));
+      line(absl::StrFormat("grid: %u x %u nodes, h = %g %s", accepted->grid_width(),
+                           accepted->grid_height(), accepted->grid_resolution(), unit));
+    } else {
+      line(absl::StrCat("scheme: ",
+                        request.scheme() == v1::SCHEME_UNSPECIFIED ? std::string("server default")
+                                                                   : SchemeLabel(request.scheme()),
+                        " (requested)"));
+      line(request.grid_resolution() > 0
+               ? absl::StrFormat("grid: h = %g %s (requested)", request.grid_resolution(), unit)
+               : std::string("grid: server's choice"));
+    }
+    line(absl::StrFormat("islands: %d", pocket.islands_size()));
+    if (summary) {
+      line(absl::StrFormat("time: %.3f s (march %.3f s)", summary->total_seconds(),
+                           summary->march_seconds()));
+      if (summary->max_distance() > 0.0) {
+        line(absl::StrFormat("max distance: %g %s", summary->max_distance(), unit));
+      }
+    }
+    // The colour bar.
+    y += 16.0;
+    absl::StrAppendFormat(&svg,
+                          "<rect x=\"%.0f\" y=\"%.0f\" width=\"200\" height=\"14\" "
+                          "fill=\"url(#ramp)\" stroke=\"#1f2d3d\" stroke-width=\"0.5\"/>\n",
+                          x, y);
+    y += 14.0;
+    absl::StrAppendFormat(&svg, "<text x=\"%.0f\" y=\"%.0f\">%g</text>\n", x, y + 16.0, min_offset);
+    absl::StrAppendFormat(&svg, "<text x=\"%.0f\" y=\"%.0f\" text-anchor=\"end\">%g %s</text>\n",
+                          x + 200.0, y + 16.0, max_offset, unit);
+    y += 16.0;
+    line("offset from the boundary", " font-size=\"11\"");
+    // The pocket swatch.
+    y += 10.0;
+    absl::StrAppendFormat(&svg,
+                          "<rect x=\"%.0f\" y=\"%.0f\" width=\"20\" height=\"12\" fill=\"#dde6f0\" "
+                          "stroke=\"#1f2d3d\" stroke-width=\"1\"/>\n",
+                          x, y + 6.0);
+    absl::StrAppendFormat(&svg, "<text x=\"%.0f\" y=\"%.0f\">pocket (islands cut out)</text>\n",
+                          x + 28.0, y + 16.0);
+    y += 14.0;
+    int unresolved = 0;
+    for (const v1::OffsetLevel* level : levels) unresolved += level->topology_unresolved() ? 1 : 0;
+    if (unresolved > 0) {
+      line(absl::StrFormat("%d level(s) with unresolved topology", unresolved),
+           " fill=\"#b00020\"");
+    }
+    if (summary) {
+      for (const std::string& w : summary->warnings())
+        line(w, " fill=\"#b00020\" font-size=\"11\"");
+    }
+    svg += "</g>\n";
+  }
+  svg += "</svg>\n";
+  return svg;
+}
+
+}  // namespace pocketing::client

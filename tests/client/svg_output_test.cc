@@ -1,0 +1,123 @@
+// Copyright 2026 The pocketing Authors. Licensed under the Apache License 2.0.
+
+#include "client/svg_output.h"
+
+#include <cstdlib>
+#include <fstream>
+#include <regex>
+
+#include "absl/strings/str_cat.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "tests/client/synthetic_job.h"
+
+namespace pocketing::client {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string WriteTemp(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+int Count(const std::string& text, const std::string& needle) {
+  int n = 0;
+  for (size_t at = text.find(needle); at != std::string::npos; at = text.find(needle, at + 1)) ++n;
+  return n;
+}
+
+std::string Render(const v1::GenerateToolpathRequest& request, int levels) {
+  absl::StatusOr<std::string> svg =
+      RenderToolpathSvg(request, testing::Fig10Responses(levels), SvgPictureOptions{});
+  EXPECT_TRUE(svg.ok()) << svg.status();
+  return svg.ok() ? *svg : "";
+}
+
+TEST(SvgOutputTest, IsWellFormedXmlPerXmllint) {
+  if (std::string(POCKETING_XMLLINT).empty()) GTEST_SKIP() << "xmllint not installed";
+  v1::GenerateToolpathRequest request = testing::Fig10Request();
+  request.set_label("fig 10 <two & \"islands\">");  // must be escaped
+  const std::string path = WriteTemp("svg_output_test.svg", Render(request, 8));
+  EXPECT_EQ(std::system((std::string(POCKETING_XMLLINT) + " --noout " + path).c_str()), 0);
+  // And xmllint does fail on broken XML, so the check above means something.
+  const std::string broken = WriteTemp("svg_output_broken.svg", "<svg><path></svg>");
+  EXPECT_NE(
+      std::system((std::string(POCKETING_XMLLINT) + " --noout " + broken + " 2>/dev/null").c_str()),
+      0);
+}
+
+TEST(SvgOutputTest, RendersWithRsvgConvert) {
+  if (std::string(POCKETING_RSVG_CONVERT).empty()) GTEST_SKIP() << "rsvg-convert not installed";
+  const std::string path = WriteTemp("svg_output_render.svg", Render(testing::Fig10Request(), 8));
+  const std::string png = ::testing::TempDir() + "svg_output_render.png";
+  std::remove(png.c_str());
+  ASSERT_EQ(std::system((std::string(POCKETING_RSVG_CONVERT) + " -o " + png + " " + path).c_str()),
+            0);
+  std::ifstream in(png, std::ios::binary);
+  char magic[8] = {};
+  in.read(magic, 8);
+  EXPECT_EQ(std::string(magic + 1, 3), "PNG");
+}
+
+TEST(SvgOutputTest, OnePathPerLevelColouredByOffset) {
+  const std::string svg = Render(testing::Fig10Request(), 8);
+  EXPECT_EQ(Count(svg, "class=\"level\""), 8);
+  // Viridis ends: the first level dark purple, the last yellow.
+  EXPECT_THAT(svg, HasSubstr("data-index=\"0\" data-offset=\"11\" stroke=\"#440154\""));
+  EXPECT_THAT(svg, HasSubstr("data-index=\"7\" data-offset=\"165\" stroke=\"#fde725\""));
+  // Level 0 has three contours (the wall's and two islands'), level 7 one.
+  const std::regex level0("data-index=\"0\"[^>]* d=\"([^\"]*)\"");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(svg, m, level0));
+  EXPECT_EQ(Count(m[1].str(), "M"), 3);
+  EXPECT_EQ(Count(m[1].str(), "Z"), 3);
+}
+
+TEST(SvgOutputTest, PocketIsFilledEvenOddWithIslandsAndYUp) {
+  const std::string svg = Render(testing::Fig10Request(), 2);
+  const std::regex pocket("<path id=\"pocket\" [^>]*fill-rule=\"evenodd\"[^>]* d=\"([^\"]*)\"");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(svg, m, pocket));
+  EXPECT_EQ(Count(m[1].str(), "M"), 3);  // boundary and two islands
+  // 500 units on 800 px with a 24 px margin; (0, 0) is the bottom-left
+  // corner: pixel (24, 824). Island corner (100, 300) is at (24 + 160, 24 + 320).
+  EXPECT_THAT(m[1].str(), ::testing::StartsWith("M24.000 824.000 L824.000 824.000 "));
+  EXPECT_THAT(m[1].str(), HasSubstr("M184.000 344.000 "));
+}
+
+TEST(SvgOutputTest, LegendNamesTheJob) {
+  const std::string svg = Render(testing::Fig10Request(), 3);
+  EXPECT_THAT(svg, HasSubstr(">fig10</text>"));
+  EXPECT_THAT(svg, HasSubstr(">tool radius R = 11 mm</text>"));
+  EXPECT_THAT(svg, HasSubstr(">stepover S = 22 mm</text>"));
+  EXPECT_THAT(svg, HasSubstr(">levels: 3 (offsets 11 to 55 mm)</text>"));
+  EXPECT_THAT(svg, HasSubstr(">scheme: exact</text>"));
+  EXPECT_THAT(svg, HasSubstr(">grid: 501 x 501 nodes, h = 1 mm</text>"));
+  EXPECT_THAT(svg, HasSubstr(">islands: 2</text>"));
+}
+
+TEST(SvgOutputTest, ArcsAndBulgesAreDrawnAsSvgArcs) {
+  v1::GenerateToolpathRequest request;
+  *request.mutable_pocket()->mutable_boundary()->add_segments() =
+      internal::MakeArc({0, 0}, 10, 0, 2 * std::numbers::pi);
+  absl::StatusOr<std::string> svg = RenderToolpathSvg(request, {}, SvgPictureOptions{});
+  ASSERT_TRUE(svg.ok()) << svg.status();
+  // A full circle in three pieces of 0.9 pi or less, radius 10 -> 400 px
+  // (within the 1e-4 relative accuracy of the picture's box),
+  // counter-clockwise with y up = sweep-flag 0.
+  const std::regex arc("A40[0-9]\\.[0-9]{3} 40[0-9]\\.[0-9]{3} 0 0 0 ");
+  EXPECT_EQ(
+      std::distance(std::sregex_iterator(svg->begin(), svg->end(), arc), std::sregex_iterator()), 3)
+      << *svg;
+  EXPECT_THAT(*svg, HasSubstr(">levels: none</text>"));
+}
+
+TEST(SvgOutputTest, EmptyPocketIsAnError) {
+  EXPECT_EQ(RenderToolpathSvg({}, {}, SvgPictureOptions{}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace pocketing::client
