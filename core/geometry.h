@@ -20,6 +20,7 @@
 #ifndef POCKETING_CORE_GEOMETRY_H_
 #define POCKETING_CORE_GEOMETRY_H_
 
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -93,13 +94,13 @@ enum class FeatureKind : uint8_t { kLine, kArc, kBezier };
 // covers (t maps linearly onto it).
 struct Feature {
   FeatureKind kind = FeatureKind::kLine;
-  Vec2 a, b;                   // kLine: the end points.
-  Vec2 center;                 // kArc
-  double radius = 0.0;         // kArc
-  double start_angle = 0.0;    // kArc
-  double sweep_angle = 0.0;    // kArc
-  int degree = 0;              // kBezier
-  std::vector<Vec2> points;    // kBezier control points
+  Vec2 a, b;                    // kLine: the end points.
+  Vec2 center;                  // kArc
+  double radius = 0.0;          // kArc
+  double start_angle = 0.0;     // kArc
+  double sweep_angle = 0.0;     // kArc
+  int degree = 0;               // kBezier
+  std::vector<Vec2> points;     // kBezier control points
   std::vector<double> weights;  // kBezier weights, all > 0
   uint32_t segment_index = 0;
   double source_begin = 0.0;
@@ -162,13 +163,31 @@ struct SegmentDefect {
 // cubic not collapsed to a point; a NURBS curve with 1 <= degree <= 10, at
 // least degree + 1 control points, n + degree + 1 non-decreasing knots and a
 // non-empty domain, and weights (if any) one per control point, all > 0.
+// Lengths must also be > 0 when min_length is 0. Beyond the list above (so
+// that every usable segment is a connected curve at least min_length long):
+// an arc's length r·|sweep| and a cubic's or NURBS curve's arc length must be
+// >= min_length ("arc.sweep_angle", "cubic", "nurbs.control_points"), a knot
+// strictly inside the domain may not have multiplicity > degree (the curve
+// would break; "nurbs.knots[i]" at its first copy), and a bulge may not make
+// an arc too large to represent. |sweep| may exceed 2·pi by 8 ulps (2*M_PI
+// computed any usual way is a full circle). Fields: "line.start|end",
+// "arc.center|radius|start_angle|sweep_angle", "cubic.p0".."cubic.p3",
+// "cubic", "nurbs.degree", "nurbs.control_points[i]", "nurbs.knots[i]",
+// "nurbs.knots", "nurbs.weights[i]", "nurbs.weights", "polyline.points",
+// "polyline.points[i]" (point i, or the end of a too-short piece i - 1),
+// "polyline.bulges", "polyline.bulges[i]".
 std::optional<SegmentDefect> FindDefect(const Segment& segment, double min_length);
 
 // Decompose splits a usable segment (FindDefect returned nullopt) into its
 // smooth features, in curve order: a line into one kLine, an arc into one
 // kArc, a cubic into one kBezier, a NURBS curve into one kBezier per non-empty
 // knot span (Boehm knot insertion), a polyline into one kLine or kArc per
-// piece. Every feature gets `segment_index`.
+// piece (a bulge with |bulge| < 1e-8 is a kLine: it deviates from the chord by
+// less than 5e-9·chord, below the rounding error of the arc form). Every
+// feature gets `segment_index`. Consecutive features share their joint point
+// exactly (NURBS spans) or to rounding (bulge arcs). A NURBS curve whose sizes
+// are inconsistent gives no feature; other defective segments give features
+// that are harmless to evaluate.
 std::vector<Feature> Decompose(const Segment& segment, uint32_t segment_index);
 
 // ---------------------------------------------------------------------------
@@ -201,8 +220,76 @@ CurvePoint ClosestPoint(const Feature& feature, Vec2 q);
 // ClosestPointNear returns a local closest point of the feature to q found
 // from the parameter `seed` (Newton-Raphson bracketed to [0, 1], with bisection
 // when a step would leave the bracket or increase the distance). Cheaper than
-// ClosestPoint; closed form (hence global) for lines and arcs.
-CurvePoint ClosestPointNear(const Feature& feature, Vec2 q, double seed);
+// ClosestPoint; closed form (hence global) for lines and arcs. Allocation-free;
+// inline for lines and arcs. For a Bézier span the result is never farther
+// from q than the seed's point, and it is a stationary point of the distance
+// (or an end of [0, 1]) to ~1e-15 in t after at most 40 iterations (3 to 6
+// from a seed close to the answer).
+inline CurvePoint ClosestPointNear(const Feature& feature, Vec2 q, double seed);
+
+// ClosestPointOnLine returns the closest point to q of the segment a -> b
+// (parameter in [0, 1]; 0 when a == b). Closed form.
+inline CurvePoint ClosestPointOnLine(Vec2 a, Vec2 b, Vec2 q) {
+  const Vec2 ab = b - a;
+  const double len2 = SquaredNorm(ab);
+  double t = len2 > 0.0 ? Dot(q - a, ab) / len2 : 0.0;
+  t = t > 0.0 ? (t < 1.0 ? t : 1.0) : 0.0;
+  const Vec2 p = t == 1.0 ? b : a + ab * t;
+  return {t, p, std::sqrt(SquaredNorm(q - p))};
+}
+
+// ClosestPointOnArc returns the closest point to q of the arc of `radius`
+// about `center` from `start_angle` through `sweep_angle` (parameter t maps to
+// start_angle + t·sweep_angle, as for Arc). Closed form: the radial projection
+// when it falls inside the sweep, else the nearer end. When q is the centre
+// every point is equally close and t = 0 is returned.
+inline CurvePoint ClosestPointOnArc(Vec2 center, double radius, double start_angle,
+                                    double sweep_angle, Vec2 q) {
+  constexpr double kTwoPi = 6.283185307179586476925286766559;
+  const Vec2 d = q - center;
+  const double rho = std::sqrt(SquaredNorm(d));
+  const double abs_sweep = std::abs(sweep_angle);
+  if (rho > 0.0 && abs_sweep > 0.0) {
+    double u = std::atan2(d.y, d.x) - start_angle;
+    if (sweep_angle < 0.0) u = -u;
+    u -= kTwoPi * std::floor(u / kTwoPi);  // u in [0, 2·pi]: angle travelled from the start
+    if (u <= abs_sweep) {
+      return {u / abs_sweep, center + d * (radius / rho), std::abs(rho - radius)};
+    }
+    // Outside the sweep: the nearer end is the one with the smaller angular gap
+    // (distance to a point of the circle grows with the angle to it).
+    if (u - abs_sweep < kTwoPi - u) {
+      const double end = start_angle + sweep_angle;
+      const Vec2 p = center + Vec2{std::cos(end), std::sin(end)} * radius;
+      return {1.0, p, std::sqrt(SquaredNorm(q - p))};
+    }
+  }
+  const Vec2 p = center + Vec2{std::cos(start_angle), std::sin(start_angle)} * radius;
+  return {0.0, p, std::sqrt(SquaredNorm(q - p))};
+}
+
+namespace geometry_internal {
+// ClosestPointNearBezier is ClosestPointNear for kBezier features.
+CurvePoint ClosestPointNearBezier(const Feature& feature, Vec2 q, double seed);
+}  // namespace geometry_internal
+
+inline CurvePoint ClosestPointNear(const Feature& feature, Vec2 q, double seed) {
+  switch (feature.kind) {
+    case FeatureKind::kLine:
+      return ClosestPointOnLine(feature.a, feature.b, q);
+    case FeatureKind::kArc:
+      return ClosestPointOnArc(feature.center, feature.radius, feature.start_angle,
+                               feature.sweep_angle, q);
+    case FeatureKind::kBezier:
+      break;
+  }
+  return geometry_internal::ClosestPointNearBezier(feature, q, seed);
+}
+
+// StartPoint and EndPoint return the feature's points at t = 0 and t = 1
+// (exactly its end points / control points for lines and Bézier spans).
+Vec2 StartPoint(const Feature& feature);
+Vec2 EndPoint(const Feature& feature);
 
 // SampleParameters returns increasing parameters t_0 = 0 < ... < t_k = 1 of
 // the feature such that the arc length between consecutive ones is at most

@@ -63,6 +63,30 @@ struct PocketDefect {
 // An empty result means Boundary::Build() may be called. Cost: near-linear in
 // the number of features (a uniform-grid broad phase), so 10^5 segments check
 // in well under a second.
+//
+// Precisely (the implementation works on chords within tolerance/64 of the
+// curves, so every distance threshold is exact to about tolerance/32):
+//  - "pieces" are lines, arcs, polyline pieces, and whole cubic or NURBS
+//    segments (however many spans they have); each is at least `tolerance`
+//    long (FindDefect);
+//  - two pieces of a loop that are not adjacent (not consecutive, cyclically)
+//    and come closer than tolerance / 2 intersect the loop;
+//  - a piece with itself or with an adjacent piece "overlaps beyond the
+//    joint" when two of its points closer than tolerance / 2 are joined
+//    along the loop by a path longer than their distance / sin(0.5°), i.e.
+//    the loop folds back onto itself at an angle below 1° (this also catches
+//    a cubic that crosses itself, and a cusp);
+//  - checks that need a closed loop (self-intersection, placement) are
+//    skipped for a loop with segment or closure defects; placement checks
+//    are skipped for loops with any defect of their own; at most 8
+//    self-intersection defects (distinct segment pairs) are reported per
+//    loop, each located at the lower segment index of its pair;
+//  - closure defects are located at the segment that starts at the gap;
+//    contacts between loops are reported once per pair of loops, on the
+//    island with the higher loop number, at its segment nearest the contact;
+//    "inside another island" is reported on the inner island;
+//  - a tolerance that is not positive and finite is one defect with loop -1,
+//    segment -1, field "tolerance".
 std::vector<PocketDefect> CheckPocket(const Pocket& pocket, double tolerance);
 
 // BoundaryPoint is a point of the pocket's boundary: the feature it lies on,
@@ -79,7 +103,12 @@ struct BoundaryPoint {
 class Boundary {
  public:
   // Build prepares a pocket for which CheckPocket returned no defect.
-  // `tolerance` is the one CheckPocket used (joints closer than it are joined).
+  // `tolerance` is the one CheckPocket used (joints closer than it are joined:
+  // a line or Bézier end moves onto the neighbouring arc's end, or both move
+  // to their midpoint). Loop orientation comes from the exact signed area
+  // (Green's theorem on the features). Never fails: segments with defects are
+  // skipped, so an unchecked pocket gives a Boundary that is safe to query
+  // but may be meaningless.
   static Boundary Build(const Pocket& pocket, double tolerance);
 
   Boundary() = default;
@@ -134,12 +163,18 @@ class Boundary {
  private:
   std::vector<Feature> features_;
   std::vector<LoopId> feature_loop_;
-  std::vector<uint32_t> loop_begin_;  // loop_count() + 1 entries
+  std::vector<uint32_t> loop_begin_ = {0};  // loop_count() + 1 entries
   std::vector<uint8_t> region_on_left_;
+  std::vector<Box> feature_boxes_;  // BoundingBox of each feature
   Box bounds_;
 
-  // Spatial index: a uniform grid of buckets over bounds_, each listing the
-  // features whose (inflated) bounding boxes overlap it.
+  // Spatial index: a uniform grid of buckets over the box of every feature,
+  // about one bucket per feature, each listing the features that may pass
+  // through it (lines and arcs cut into pieces about a bucket long, Bézier
+  // spans subdivided until their control boxes fit, each piece registered by
+  // its slightly inflated box). Nearest visits rings of buckets around q until
+  // the ring's distance exceeds the best distance found, so the answer does
+  // not depend on the bucket size (only the cost does).
   Vec2 index_origin_;
   double index_cell_ = 1.0;
   int index_width_ = 0;
