@@ -6,6 +6,7 @@ add_library(pocketing_core STATIC
   initialization.cc
   fast_marcher.cc
   contour.cc
+  exact_offset.cc
   toolpath.cc
 )
 target_include_directories(pocketing_core PUBLIC ${PROJECT_SOURCE_DIR})

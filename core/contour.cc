@@ -114,7 +114,7 @@ bool ContainsPoint(std::span<const Vec2> polygon, Vec2 p) {
 }
 
 std::vector<ContourLoop> TraceContours(const Grid& grid, std::span<const double> values,
-                                       double level) {
+                                       double level, ContourStats* stats) {
   const PaddedField field(grid, values, level);
   // Padded nodes: I in [0, width + 1], J in [0, height + 1]; padded cells
   // (I, J) for I in [0, width], J in [0, height].
@@ -171,6 +171,9 @@ std::vector<ContourLoop> TraceContours(const Grid& grid, std::span<const double>
         }
         link(start, end);
         continue;
+      }
+      if (stats && stats->saddle_cells++ == 0) {
+        stats->first_saddle = field.Position(I, J) + Vec2{0.5 * grid.h, 0.5 * grid.h};
       }
       // Asymptotic decider on the shifted values (clamped so the products
       // stay finite; only the sign of the result matters).

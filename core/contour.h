@@ -50,11 +50,20 @@ struct ContourLoop {
   double signed_area = 0.0;
 };
 
+// ContourStats describes what tracing met on the way.
+struct ContourStats {
+  // saddle_cells counts the cells whose corners alternate above/below: the
+  // level pinches within one cell there, so the grid alone decides whether
+  // the two sides connect. first_saddle is the centre of the first one.
+  uint32_t saddle_cells = 0;
+  Vec2 first_saddle;
+};
+
 // TraceContours returns every loop of `values` (one per node of `grid`) at
 // `level`. Non-finite values count as far above (+inf) or far below (-inf,
-// NaN).
+// NaN). `stats`, when given, receives what ContourStats describes.
 std::vector<ContourLoop> TraceContours(const Grid& grid, std::span<const double> values,
-                                       double level);
+                                       double level, ContourStats* stats = nullptr);
 
 // SignedArea returns the shoelace area of a closed polygon (> 0: counter-
 // clockwise).

@@ -55,6 +55,7 @@ void FastMarcher::Seed(uint32_t node, double value, uint32_t feature, double t) 
 
 void FastMarcher::Start() {
   started_ = true;
+  MarkOutside();
   for (uint32_t node : seeds_) {
     if (value_[node] > 0.0) {
       max_value_ = std::max(max_value_, value_[node]);
@@ -63,6 +64,41 @@ void FastMarcher::Start() {
   }
   seeds_.clear();
   seeds_.shrink_to_fit();
+}
+
+void FastMarcher::MarkOutside() {
+  // Flood fill through Far nodes from every negative seed, over the same
+  // eight-neighbourhood the march uses. Initialization's band separates the
+  // region from the outside, so this never enters the region; it costs time
+  // in proportion to the outside only.
+  const uint32_t w = grid_.width;
+  const uint32_t hgt = grid_.height;
+  std::vector<uint32_t> stack;
+  auto visit = [&](uint32_t node) {
+    const uint32_t i = node % w;
+    const uint32_t j = node / w;
+    for (int dj = -1; dj <= 1; ++dj) {
+      for (int di = -1; di <= 1; ++di) {
+        if ((di == 0 && dj == 0) || (di < 0 && i == 0) || (dj < 0 && j == 0) ||
+            (di > 0 && i + 1 == w) || (dj > 0 && j + 1 == hgt)) {
+          continue;
+        }
+        const uint32_t n = node + dj * static_cast<int64_t>(w) + di;
+        if (state_[n] != kFar) continue;
+        state_[n] = kOutside;
+        value_[n] = kUnreached;
+        stack.push_back(n);
+      }
+    }
+  };
+  for (uint32_t node : seeds_) {
+    if (value_[node] < 0.0) visit(node);
+  }
+  while (!stack.empty()) {
+    const uint32_t node = stack.back();
+    stack.pop_back();
+    visit(node);
+  }
 }
 
 double FastMarcher::front() const { return heap_.empty() ? kInf : value_[heap_[0]]; }
@@ -110,7 +146,7 @@ void FastMarcher::AliveNeighbourUpdate(uint32_t node) {
   }
   for (int k = 0; k < count; ++k) {
     const uint32_t n = neighbours[k];
-    if (state_[n] == kAlive) continue;
+    if (state_[n] >= kAlive) continue;  // Alive or outside
     if (scheme_ == Scheme::kExact) {
       ExactUpdate(node, n);
     } else {

@@ -9,7 +9,10 @@
 // nodes become Alive in increasing order of phi. Only nodes with phi > 0 (the
 // machining region) are ever marched: a seed with phi <= 0 is Alive but never
 // updates a neighbour, and initialization guarantees (see there) that no
-// region node is adjacent to an outside node except through seeds.
+// region node is adjacent to an outside node except through seeds. Before
+// the march starts, every node connected to a negative seed through non-seed
+// nodes is marked kUnreached, so that a level contoured mid-march sees the
+// outside as outside.
 //
 // The update of a Trial node n with spacing h, from its Alive neighbours:
 //   kAxis (Eq. 4):      a = min(W, E), b = min(S, N);
@@ -100,9 +103,10 @@ class FastMarcher {
   uint64_t MemoryBytes() const;
 
  private:
-  enum State : uint8_t { kFar = 0, kTrial = 1, kAlive = 2 };
+  enum State : uint8_t { kFar = 0, kTrial = 1, kAlive = 2, kOutside = 3 };
 
   void Start();
+  void MarkOutside();
   void AliveNeighbourUpdate(uint32_t node);
   double EikonalUpdate(uint32_t node) const;
   void ExactUpdate(uint32_t from, uint32_t to);

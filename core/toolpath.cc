@@ -6,11 +6,14 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <unordered_map>
 #include <utility>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "core/contour.h"
+#include "core/exact_offset.h"
 #include "core/fast_marcher.h"
 #include "core/initialization.h"
 
@@ -84,6 +87,115 @@ int FindParent(const OuterIndex& index, const std::vector<Contour>& previous, Ve
   return best;
 }
 
+// DropEnclosedDuplicates removes every outer contour of a level that lies
+// inside another outer contour of the same level and inside none of its
+// holes, and returns how many it removed. Such a contour cannot bound a real
+// component: the region inside the other contour and outside its holes is
+// all above the level. It arises with exact projection when the grid cuts
+// the tip of an acute corner into a loop of its own while the projected main
+// loop already reaches the true tip.
+int DropEnclosedDuplicates(std::vector<Contour>& contours) {
+  std::vector<Box> boxes(contours.size());
+  for (size_t c = 0; c < contours.size(); ++c) {
+    for (Vec2 p : contours[c].points) boxes[c].Extend(p);
+  }
+  std::vector<uint8_t> drop(contours.size(), 0);
+  for (size_t c = 0; c < contours.size(); ++c) {
+    if (contours[c].is_hole) continue;
+    Vec2 probe;  // the centroid of its points: inside a small loop, off the other loop
+    for (Vec2 p : contours[c].points) probe += p / static_cast<double>(contours[c].points.size());
+    for (size_t o = 0; o < contours.size() && !drop[c]; ++o) {
+      if (o == c || drop[o] || contours[o].is_hole) continue;
+      if (!boxes[o].Contains(boxes[c].min) || !boxes[o].Contains(boxes[c].max)) continue;
+      if (!ContainsPoint(contours[o].points, probe)) continue;
+      bool in_hole = false;
+      for (size_t hole = 0; hole < contours.size() && !in_hole; ++hole) {
+        in_hole = contours[hole].is_hole && boxes[hole].Contains(probe) &&
+                  ContainsPoint(contours[hole].points, probe);
+      }
+      if (!in_hole) drop[c] = 1;
+    }
+  }
+  int dropped = 0;
+  std::vector<Contour> kept;
+  for (size_t c = 0; c < contours.size(); ++c) {
+    if (drop[c]) {
+      ++dropped;
+    } else {
+      kept.push_back(std::move(contours[c]));
+    }
+  }
+  contours = std::move(kept);
+  return dropped;
+}
+
+// TopologyDoubt returns a note when the grid may not have resolved the
+// level's topology, or an empty string:
+//  - a saddle cell: the level pinches within one cell;
+//  - a loop whose raw vertices span less than 2h: it could vanish or split
+//    on a finer grid;
+//  - two loops, or two parts of one loop more than 4h apart along it, whose
+//    raw vertices come within 2h of each other: a neck narrower than the
+//    grid can resolve may join or part them.
+std::string TopologyDoubt(const std::vector<ContourLoop>& loops, const ContourStats& stats,
+                          double h) {
+  if (stats.saddle_cells > 0) {
+    return absl::StrCat("the level pinches within a grid cell near (", stats.first_saddle.x, ", ",
+                        stats.first_saddle.y, "); ", stats.saddle_cells, " such cells");
+  }
+  struct Entry {
+    uint32_t loop;
+    double s;  // arc length along the loop
+    Vec2 p;
+  };
+  const double cell = 2.0 * h;
+  std::unordered_map<uint64_t, std::vector<Entry>> buckets;
+  auto key = [cell](Vec2 p) {
+    const auto i = static_cast<int64_t>(std::floor(p.x / cell));
+    const auto j = static_cast<int64_t>(std::floor(p.y / cell));
+    return (static_cast<uint64_t>(i) << 32) ^ static_cast<uint64_t>(j & 0xffffffff);
+  };
+  std::vector<double> perimeter(loops.size(), 0.0);
+  for (uint32_t l = 0; l < loops.size(); ++l) {
+    const auto& v = loops[l].vertices;
+    Box box;
+    double s = 0.0;
+    for (size_t k = 0; k < v.size(); ++k) {
+      box.Extend(v[k].point);
+      buckets[key(v[k].point)].push_back({l, s, v[k].point});
+      s += Distance(v[k].point, v[(k + 1) % v.size()].point);
+    }
+    perimeter[l] = s;
+    if (std::max(box.width(), box.height()) < 2.0 * h) {
+      return absl::StrCat("a loop smaller than 2h near (", box.min.x, ", ", box.min.y, ")");
+    }
+  }
+  for (const auto& [k, entries] : buckets) {
+    for (const Entry& a : entries) {
+      const auto i = static_cast<int64_t>(std::floor(a.p.x / cell));
+      const auto j = static_cast<int64_t>(std::floor(a.p.y / cell));
+      for (int64_t dj = -1; dj <= 1; ++dj) {
+        for (int64_t di = -1; di <= 1; ++di) {
+          const uint64_t nk =
+              (static_cast<uint64_t>(i + di) << 32) ^ static_cast<uint64_t>((j + dj) & 0xffffffff);
+          const auto it = buckets.find(nk);
+          if (it == buckets.end()) continue;
+          for (const Entry& b : it->second) {
+            if (Distance(a.p, b.p) >= 2.0 * h) continue;
+            if (a.loop == b.loop) {
+              const double along = std::abs(a.s - b.s);
+              if (std::min(along, perimeter[a.loop] - along) <= 4.0 * h + 2.0 * h) continue;
+            }
+            return absl::StrCat("the level's loops come within 2h of each other near (", a.p.x,
+                                ", ", a.p.y, ")");
+          }
+        }
+      }
+    }
+  }
+  return "";
+}
+
 }  // namespace
 
 const char* SchemeName(Scheme scheme) {
@@ -132,6 +244,12 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
   summary.initialized_nodes = initial.size();
   summary.initialize_seconds = SecondsSince(init_start);
 
+  std::unique_ptr<OffsetProjector> projector;
+  if (options.scheme == Scheme::kExact) {
+    projector = std::make_unique<OffsetProjector>(boundary, grid.h, options.tolerance);
+  }
+  ProjectionStats projection_stats;
+
   // Level L is final once every node within one diagonal of a node <= L is
   // Alive: marching to L + sqrt(2)·h (with 5% to spare) guarantees it, since
   // neighbouring values differ by at most sqrt(2)·h.
@@ -150,14 +268,34 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
     OffsetLevel level;
     level.index = k;
     level.offset = offset;
-    for (ContourLoop& loop : TraceContours(grid, marcher.values(), offset)) {
+    ContourStats contour_stats;
+    const std::vector<ContourLoop> loops =
+        TraceContours(grid, marcher.values(), offset, &contour_stats);
+    for (const ContourLoop& loop : loops) {
       Contour contour;
+      if (projector) {
+        contour = projector->Project(loop, offset, marcher.features(), marcher.feature_params(),
+                                     &projection_stats);
+      }
+      if (contour.points.size() < 3) {
+        contour = Contour{};
+        contour.points.reserve(loop.vertices.size());
+        for (const ContourVertex& v : loop.vertices) contour.points.push_back(v.point);
+      }
       contour.is_hole = loop.signed_area < 0.0;
-      contour.points.reserve(loop.vertices.size());
-      for (const ContourVertex& v : loop.vertices) contour.points.push_back(v.point);
-      if (k > 0) contour.parent = FindParent(previous_outers, previous, contour.points[0]);
       level.contours.push_back(std::move(contour));
     }
+    level.topology_note = TopologyDoubt(loops, contour_stats, grid.h);
+    if (projector) {
+      if (const int dropped = DropEnclosedDuplicates(level.contours); dropped > 0) {
+        absl::StrAppend(&level.topology_note, level.topology_note.empty() ? "" : "; ", dropped,
+                        " loop(s) the grid cut off an acute corner merged back");
+      }
+    }
+    for (Contour& contour : level.contours) {
+      if (k > 0) contour.parent = FindParent(previous_outers, previous, contour.points[0]);
+    }
+    level.topology_unresolved = !level.topology_note.empty();
     summary.contour_seconds += SecondsSince(contour_start);
 
     previous = level.contours;
@@ -167,6 +305,25 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
   }
   summary.marched_nodes = marcher.marched_count();
   summary.max_distance = marcher.max_value();
+  if (projection_stats.dropped_vertices > 0 || projection_stats.unresolved_breaks > 0) {
+    summary.warnings.push_back(
+        absl::StrCat("exact projection: ", projection_stats.unresolved_breaks,
+                     " transitions between offset pieces were joined by straight chords (",
+                     projection_stats.dropped_vertices, " grid vertices had no exact projection)"));
+  }
+  if (marcher.done()) {
+    // phi is 1-Lipschitz: between nodes it can exceed the largest node value
+    // by at most h/sqrt(2), so a level in that band may hold a loop smaller
+    // than a cell that the grid cannot see.
+    const double next = options.tool_radius + summary.level_count * options.stepover;
+    if ((options.max_levels == 0 || summary.level_count < options.max_levels) &&
+        next < marcher.max_value() + grid.h / std::sqrt(2.0)) {
+      summary.warnings.push_back(absl::StrCat(
+          "a level at offset ", next,
+          " may hold a loop smaller than the grid (largest node distance ", marcher.max_value(),
+          ", h = ", grid.h, "); a finer grid_resolution would tell"));
+    }
+  }
   if (summary.level_count == 0) {
     summary.warnings.push_back(absl::StrCat(
         "the tool (radius ", options.tool_radius,

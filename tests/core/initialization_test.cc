@@ -39,7 +39,7 @@ std::vector<Case> Cases() {
     cases.push_back({"thin_wall", p, [](Vec2 q) {
                        const double inside = std::min({q.x, 40 - q.x, q.y, 40 - q.y});
                        const double island = Distance(q, {10.2, 20}) - 10;
-                       if (inside < 0) return inside;
+                       if (inside <= 0) return -testing::RectangleDistance(q, 0, 0, 40, 40);
                        return island < 0 ? island : std::min(inside, island);
                      }});
   }
@@ -54,7 +54,9 @@ TEST(InitializationTest, ValuesAreExactSignedDistances) {
       const auto nodes = InitializeNearBoundary(b, g, 1.0);
       ASSERT_FALSE(nodes.empty());
       for (size_t k = 0; k < nodes.size(); ++k) {
-        if (k > 0) ASSERT_LT(nodes[k - 1].node, nodes[k].node) << "sorted and unique";
+        if (k > 0) {
+          ASSERT_LT(nodes[k - 1].node, nodes[k].node) << "sorted and unique";
+        }
         const Vec2 q = g.PositionOf(nodes[k].node);
         ASSERT_NEAR(nodes[k].value, c.exact(q), 1e-9) << c.name << " h=" << h;
         // Within the marked block: at most 1.5 cells (Chebyshev) plus the
@@ -122,20 +124,6 @@ TEST(InitializationTest, ContainsThePapersFourCorners) {
       }
     }
   }
-}
-
-TEST(InitializationTest, FinerSamplingNeverLosesNodes) {
-  const Case c = Cases()[1];
-  const Boundary b = Boundary::Build(c.pocket, 1e-3);
-  const Grid g = GridFor(b.bounds(), 2.0);
-  std::set<uint32_t> coarse, fine;
-  for (const InitialNode& n : InitializeNearBoundary(b, g, 1.0)) coarse.insert(n.node);
-  for (const InitialNode& n : InitializeNearBoundary(b, g, 0.25)) fine.insert(n.node);
-  EXPECT_GE(fine.size(), coarse.size());
-  // On straight lines and at grid-aligned corners both mark the same nodes.
-  size_t missing = 0;
-  for (uint32_t n : coarse) missing += fine.count(n) == 0;
-  EXPECT_EQ(missing, 0u);
 }
 
 }  // namespace

@@ -84,7 +84,7 @@ double RectangleDistance(Vec2 p, double x0, double y0, double x1, double y1) {
 
 double Fig10Distance(Vec2 p) {
   const double inside = std::min({p.x, 500.0 - p.x, p.y, 500.0 - p.y});
-  if (inside <= 0.0) return inside;
+  if (inside <= 0.0) return -RectangleDistance(p, 0, 0, 500, 500);
   const double d1 = RectangleDistance(p, 125, 200, 225, 300);
   const double d2 = RectangleDistance(p, 300, 200, 400, 300);
   if (d1 == 0.0 || d2 == 0.0) {
