@@ -1,0 +1,42 @@
+// Copyright 2026 The pocketing Authors. Licensed under the Apache License 2.0.
+//
+// pocketd_flags.h: pocketd's command line. Each flag is `--name=value` or
+// `--name value`; PocketdUsage() documents every one (what `--help` prints).
+// Abseil's flag library needs identifiers for names; pocketd's flags are
+// dashed (`--max-grid-nodes`), hence this small parser.
+
+#ifndef POCKETING_SERVER_POCKETD_FLAGS_H_
+#define POCKETING_SERVER_POCKETD_FLAGS_H_
+
+#include <chrono>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "server/pocketing_server.h"
+
+namespace pocketing::server {
+
+// PocketdFlags is a parsed command line.
+struct PocketdFlags {
+  ServerOptions server;
+  // grace: how long a drain (SIGTERM, SIGINT) lets accepted jobs run.
+  std::chrono::milliseconds grace{30000};
+  // log_level: trace, debug, info, warn, error, critical or off.
+  std::string log_level = "info";
+  // port_file: when not empty, the bound port is written there (one line).
+  std::string port_file;
+  // help: --help was given; print PocketdUsage() and exit 0.
+  bool help = false;
+};
+
+// ParsePocketdFlags parses argv[1..argc-1]. Returns InvalidArgument naming the
+// flag for an unknown flag, a missing value or a value out of range.
+absl::StatusOr<PocketdFlags> ParsePocketdFlags(const std::vector<std::string>& args);
+
+// PocketdUsage returns the --help text: every flag, its meaning and default.
+std::string PocketdUsage();
+
+}  // namespace pocketing::server
+
+#endif  // POCKETING_SERVER_POCKETD_FLAGS_H_

@@ -1,0 +1,626 @@
+// Copyright 2026 The pocketing Authors. Licensed under the Apache License 2.0.
+
+#include "server/pocketing_service.h"
+
+#include <condition_variable>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <random>
+#include <string_view>
+#include <utility>
+
+#include "absl/strings/str_format.h"
+#include "core/toolpath.h"
+#include "server/convert.h"
+#include "server/rpc_status.h"
+#include "spdlog/spdlog.h"
+
+#ifndef POCKETING_VERSION
+#define POCKETING_VERSION "unknown"
+#endif
+
+namespace pocketing::server {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using Response = v1::GenerateToolpathResponse;
+
+double SecondsBetween(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+// StopReason is why a job was asked to stop; the first reason set wins.
+enum class StopReason : int {
+  kNone = 0,
+  kClientCancelled,
+  kDeadline,
+  kClientStalled,
+  kShutdown,
+};
+
+const char* StatusCodeName(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::OK:
+      return "OK";
+    case grpc::StatusCode::CANCELLED:
+      return "CANCELLED";
+    case grpc::StatusCode::UNKNOWN:
+      return "UNKNOWN";
+    case grpc::StatusCode::INVALID_ARGUMENT:
+      return "INVALID_ARGUMENT";
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+      return "DEADLINE_EXCEEDED";
+    case grpc::StatusCode::NOT_FOUND:
+      return "NOT_FOUND";
+    case grpc::StatusCode::ALREADY_EXISTS:
+      return "ALREADY_EXISTS";
+    case grpc::StatusCode::PERMISSION_DENIED:
+      return "PERMISSION_DENIED";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED:
+      return "RESOURCE_EXHAUSTED";
+    case grpc::StatusCode::FAILED_PRECONDITION:
+      return "FAILED_PRECONDITION";
+    case grpc::StatusCode::ABORTED:
+      return "ABORTED";
+    case grpc::StatusCode::OUT_OF_RANGE:
+      return "OUT_OF_RANGE";
+    case grpc::StatusCode::UNIMPLEMENTED:
+      return "UNIMPLEMENTED";
+    case grpc::StatusCode::INTERNAL:
+      return "INTERNAL";
+    case grpc::StatusCode::UNAVAILABLE:
+      return "UNAVAILABLE";
+    case grpc::StatusCode::DATA_LOSS:
+      return "DATA_LOSS";
+    case grpc::StatusCode::UNAUTHENTICATED:
+      return "UNAUTHENTICATED";
+    default:
+      return "UNRECOGNIZED";
+  }
+}
+
+// LogSafe returns a label fit for one log line: control characters become
+// '?', quotes and backslashes are escaped, at most 64 bytes are kept.
+std::string LogSafe(std::string_view label) {
+  std::string out;
+  for (char c : label.substr(0, 64)) {
+    const unsigned char u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u == 0x7f) {
+      out += '?';
+    } else if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else {
+      out += c;
+    }
+  }
+  if (label.size() > 64) out += "...";
+  return out;
+}
+
+}  // namespace
+
+// ToolpathReactor is one GenerateToolpath call: its validation on the
+// validation pool, then its job on the worker pool, and the stream between
+// the job and the client.
+//
+// Threads: the constructor, OnWriteDone and OnCancel run on gRPC threads and
+// never block (the constructor only queues the validation); Prepare runs on a
+// validation thread; Run and Complete on a worker; Abandon on whichever thread
+// took the job out of a queue; RequestStop on a draining thread. Everything
+// shared is guarded by mu_, except the stop reason and queued_ (atomics).
+//
+// Lifetime: reference counted. gRPC holds one reference until OnDone, which
+// follows Finish; the validation holds one while it is queued or running.
+// Finish is only called once the job has ended (EndJob, after its last use by
+// the worker pool), so the worker never sees a dead reactor either.
+class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<Response>,
+                                                public PoolJob {
+ public:
+  ToolpathReactor(PocketingService* service, grpc::CallbackServerContext* context,
+                  const v1::GenerateToolpathRequest* request)
+      : service_(service),
+        context_(context),
+        request_(request),
+        job_id_(service->NextJobId()),
+        prepare_task_(this) {
+    service_->CallStarted();
+    StatCounters& stats = service_->stats_;
+    label_ = request_->label();
+    if (service_->draining()) {
+      ++stats.rejected_draining;
+      EndJob(Draining());
+      return;
+    }
+    // Fast path: do not validate what cannot be queued anyway.
+    if (!service_->pool_->HasRoom()) {
+      ++stats.rejected_queue_full;
+      EndJob(QueueFull());
+      return;
+    }
+    Ref();  // the validation's, released by PrepareTask::Complete or Abandon
+    switch (service_->validators_->TrySubmit(&prepare_task_)) {
+      case WorkerPool::SubmitResult::kAccepted:
+        return;
+      case WorkerPool::SubmitResult::kQueueFull:
+        Unref();
+        ++stats.rejected_queue_full;
+        EndJob(ErrorInfoStatus(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                               "server busy: too many requests waiting for validation; retry "
+                               "later",
+                               "VALIDATION_QUEUE_FULL", {}));
+        return;
+      case WorkerPool::SubmitResult::kStopped:
+        Unref();
+        ++stats.rejected_draining;
+        EndJob(Draining());
+        return;
+    }
+  }
+
+  // gRPC reactions.
+
+  void OnWriteDone(bool ok) override {
+    // A failed write means the call is over; OnCancel may come later than the
+    // worker's next look at the stop flag, so record why now.
+    if (!ok) SetStop(ClientGoneReason());
+    std::unique_lock<std::mutex> lock(mu_);
+    writing_ = false;
+    if (!ok) BreakLocked();
+    Pump(lock);
+  }
+
+  void OnCancel() override {
+    SetStop(ClientGoneReason());
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      BreakLocked();
+    }
+    // A queued job or validation never runs: Remove calls Abandon, which
+    // finishes the call. A running one sees the stop flag; a finished one is
+    // finishing already. (Dekker with FinishPrepare: the stop flag is set
+    // before queued_ is read here, and queued_ set before the flag is read
+    // there, so one of the two removes a job queued at this moment.)
+    if (queued_.load()) {
+      service_->pool_->Remove(this);
+    } else {
+      service_->validators_->Remove(&prepare_task_);
+    }
+  }
+
+  void OnDone() override { Unref(); }
+
+  // Validation (on the validation pool).
+
+  // Prepare validates and prepares the job (validation thread).
+  void Prepare() {
+    if (StopRequested()) return;  // FinishPrepare ends the call
+    auto job = std::make_unique<PreparedJob>();
+    prepare_status_ = PrepareJob(*request_, service_->options_.limits, job_id_, job.get());
+    if (!prepare_status_.ok()) return;
+    grid_ = job->grid;
+    scheme_ = job->options.scheme;
+    job_ = std::move(job);
+  }
+
+  // FinishPrepare queues a prepared job on the worker pool, or ends the call
+  // (validation thread, after Prepare; releases the validation's reference).
+  void FinishPrepare() {
+    StatCounters& stats = service_->stats_;
+    if (StopRequested()) {  // the client left (or a drain ended) meanwhile
+      job_.reset();
+      const grpc::Status status = StoppedBeforeStart();
+      Count(status);
+      EndJob(status);
+      Unref();
+      return;
+    }
+    const grpc::Status& status = prepare_status_;
+    if (!status.ok()) {
+      if (status.error_code() == grpc::StatusCode::INVALID_ARGUMENT) {
+        ++stats.rejected_invalid;
+      } else if (status.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED) {
+        ++stats.rejected_too_large;
+      } else {
+        ++stats.failed;
+      }
+      spdlog::info("job {} rejected status={} label=\"{}\" peer={}: {}", job_id_,
+                   StatusCodeName(status.error_code()), LogSafe(label_), context_->peer(),
+                   status.error_message());
+      EndJob(status);
+      Unref();
+      return;
+    }
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      pending_.push_back(AcceptedEvent(*job_));
+    }
+    submitted_ = Clock::now();
+    queued_.store(true);
+    switch (service_->pool_->TrySubmit(this)) {
+      case WorkerPool::SubmitResult::kAccepted: {
+        ++stats.accepted;
+        if (StopRequested()) {
+          // The client left while the job was being queued (see OnCancel).
+          service_->pool_->Remove(this);
+        } else {
+          std::unique_lock<std::mutex> lock(mu_);
+          Pump(lock);
+        }
+        break;
+      }
+      case WorkerPool::SubmitResult::kQueueFull:
+        ++stats.rejected_queue_full;
+        RejectAdmitted(QueueFull());
+        break;
+      case WorkerPool::SubmitResult::kStopped:
+        ++stats.rejected_draining;
+        RejectAdmitted(Draining());
+        break;
+    }
+    Unref();
+  }
+
+  // AbandonPrepare ends a call whose validation never ran.
+  void AbandonPrepare() {
+    SetStop(StopReason::kShutdown);  // no effect when the client already left
+    const grpc::Status status = StoppedBeforeStart();
+    Count(status);
+    EndJob(status);
+    Unref();
+  }
+
+  // PrepareTask runs the validation on the validation pool.
+  class PrepareTask final : public PoolJob {
+   public:
+    explicit PrepareTask(ToolpathReactor* reactor) : reactor_(reactor) {}
+    void Run() override { reactor_->Prepare(); }
+    void Complete() override { reactor_->FinishPrepare(); }
+    void Abandon() override { reactor_->AbandonPrepare(); }
+    void RequestStop() override { reactor_->SetStop(StopReason::kShutdown); }
+
+   private:
+    ToolpathReactor* const reactor_;
+  };
+
+  // PoolJob (the solver job, on the worker pool).
+
+  void Run() override {
+    started_ = Clock::now();
+    const double queue_seconds = SecondsBetween(submitted_, started_);
+    spdlog::info(
+        "job {} start label=\"{}\" peer={} grid={}x{} h={:.6g} nodes={} scheme={} "
+        "queue={:.3f}s",
+        job_id_, LogSafe(label_), context_->peer(), grid_.width, grid_.height, grid_.h,
+        grid_.node_count(), SchemeName(scheme_), queue_seconds);
+    run_status_ = RunPreparedJob(
+        *job_, queue_seconds, [this](Response&& event) { return Emit(std::move(event)); },
+        [this] { return StopRequested(); }, &outcome_);
+  }
+
+  void Complete() override {
+    // The job's memory (boundary, solver state) goes now, not when the
+    // client has read the last event.
+    job_.reset();
+    const grpc::Status status = FinalStatus(run_status_);
+    Count(status);
+    const v1::JobSummary& s = outcome_.summary;
+    spdlog::info(
+        "job {} end status={} label=\"{}\" grid={}x{} levels={} queue={:.3f}s "
+        "init={:.3f}s march={:.3f}s contour={:.3f}s run={:.3f}s{}{}",
+        job_id_, StatusCodeName(status.error_code()), LogSafe(label_), grid_.width, grid_.height,
+        outcome_.levels_emitted, SecondsBetween(submitted_, started_), s.initialize_seconds(),
+        s.march_seconds(), s.contour_seconds(), outcome_.run_seconds, status.ok() ? "" : ": ",
+        status.error_message());
+    EndJob(status);
+  }
+
+  void Abandon() override {
+    job_.reset();
+    SetStop(StopReason::kShutdown);  // no effect when the client already left
+    const grpc::Status status = StoppedBeforeStart();
+    Count(status);
+    spdlog::info("job {} end status={} label=\"{}\" grid={}x{} levels=0 never ran: {}", job_id_,
+                 StatusCodeName(status.error_code()), LogSafe(label_), grid_.width, grid_.height,
+                 status.error_message());
+    EndJob(status);
+  }
+
+  void RequestStop() override {
+    SetStop(StopReason::kShutdown);
+    std::lock_guard<std::mutex> lock(mu_);
+    space_.notify_all();
+  }
+
+ private:
+  StopReason stop_reason() const { return static_cast<StopReason>(stop_.load()); }
+  bool StopRequested() const { return stop_reason() != StopReason::kNone; }
+  void SetStop(StopReason reason) {
+    int expected = static_cast<int>(StopReason::kNone);
+    stop_.compare_exchange_strong(expected, static_cast<int>(reason));
+  }
+
+  // ClientGoneReason tells a passed deadline from a client's cancel. A client
+  // whose deadline passes cancels the call itself, which can reach us just
+  // before our copy of the deadline (set when the request arrived) passes:
+  // allow 250 ms for that race (it only affects the status logged).
+  StopReason ClientGoneReason() const {
+    return context_->deadline() <= std::chrono::system_clock::now() + std::chrono::milliseconds(250)
+               ? StopReason::kDeadline
+               : StopReason::kClientCancelled;
+  }
+
+  grpc::Status Draining() const {
+    return grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                        "server is draining and accepts no new jobs; retry on another instance");
+  }
+
+  grpc::Status QueueFull() const {
+    const WorkerPool& pool = *service_->pool_;
+    return ErrorInfoStatus(
+        grpc::StatusCode::RESOURCE_EXHAUSTED,
+        absl::StrFormat("server busy: %d jobs running and %d waiting (the queue holds %d); "
+                        "retry later",
+                        pool.running(), pool.waiting(), pool.queue_capacity()),
+        "QUEUE_FULL",
+        {{"workers", absl::StrCat(pool.workers())},
+         {"queue_capacity", absl::StrCat(pool.queue_capacity())}});
+  }
+
+  void Ref() { refs_.fetch_add(1, std::memory_order_relaxed); }
+  void Unref() {
+    if (refs_.fetch_sub(1, std::memory_order_acq_rel) == 1) delete this;
+  }
+  ~ToolpathReactor() override { service_->CallEnded(); }
+
+  // StoppedBeforeStart is the status of a job stopped before it ran.
+  grpc::Status StoppedBeforeStart() const {
+    switch (stop_reason()) {
+      case StopReason::kClientCancelled:
+        return grpc::Status(grpc::StatusCode::CANCELLED, "cancelled by the client");
+      case StopReason::kDeadline:
+        return grpc::Status(grpc::StatusCode::DEADLINE_EXCEEDED,
+                            "deadline passed before the job started");
+      default:
+        return grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                            "server shutting down: the job was cancelled before it started");
+    }
+  }
+
+  // RejectAdmitted ends a call whose job was prepared but not queued.
+  void RejectAdmitted(const grpc::Status& status) {
+    queued_.store(false);
+    job_.reset();
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      pending_.clear();
+    }
+    EndJob(status);
+  }
+
+  // Emit is the job's EventSink (worker thread). Blocks while
+  // max_unsent_levels events wait; false stops the job.
+  bool Emit(Response&& event) {
+    std::unique_lock<std::mutex> lock(mu_);
+    if (event.has_level()) {
+      const Clock::time_point give_up = Clock::now() + service_->options_.stall_timeout;
+      const size_t max_unsent = std::max<uint32_t>(service_->options_.max_unsent_levels, 1);
+      while (!broken_ && !StopRequested() && pending_.size() >= max_unsent) {
+        if (space_.wait_until(lock, give_up) == std::cv_status::timeout && !broken_ &&
+            !StopRequested() && pending_.size() >= max_unsent) {
+          SetStop(StopReason::kClientStalled);
+          lock.unlock();
+          // The write in flight may never complete: cancel the call so it does.
+          context_->TryCancel();
+          return false;
+        }
+      }
+    }
+    if (broken_ || StopRequested()) return false;
+    pending_.push_back(std::move(event));
+    Pump(lock);
+    return true;
+  }
+
+  // EndJob records the job's final status; the call finishes once every
+  // event still pending is written (or the stream broke).
+  void EndJob(grpc::Status status) {
+    std::unique_lock<std::mutex> lock(mu_);
+    job_done_ = true;
+    final_status_ = std::move(status);
+    Pump(lock);
+  }
+
+  // BreakLocked marks the stream dead: nothing more will be written.
+  void BreakLocked() {
+    broken_ = true;
+    pending_.clear();
+    space_.notify_all();
+  }
+
+  // Pump starts the next write, or the Finish when the job has ended and
+  // nothing is left to write, and releases the lock. The reactor may be gone
+  // when Pump returns after a Finish: callers return at once.
+  void Pump(std::unique_lock<std::mutex>& lock) {
+    if (writing_ || finished_) {
+      lock.unlock();
+      return;
+    }
+    if (!broken_ && !pending_.empty()) {
+      in_flight_ = std::move(pending_.front());
+      pending_.pop_front();
+      writing_ = true;
+      space_.notify_all();
+      lock.unlock();
+      StartWrite(&in_flight_);
+      return;
+    }
+    if (job_done_) {
+      finished_ = true;
+      const grpc::Status status = final_status_;
+      lock.unlock();
+      Finish(status);
+      return;
+    }
+    lock.unlock();
+  }
+
+  // FinalStatus is the call's status for the runner's result: a stop the
+  // server asked for is reported as what caused it.
+  grpc::Status FinalStatus(const grpc::Status& run) const {
+    if (run.ok() || run.error_code() != grpc::StatusCode::CANCELLED) return run;
+    switch (stop_reason()) {
+      case StopReason::kDeadline:
+        return grpc::Status(grpc::StatusCode::DEADLINE_EXCEEDED, "deadline passed");
+      case StopReason::kClientStalled:
+        return grpc::Status(
+            grpc::StatusCode::RESOURCE_EXHAUSTED,
+            absl::StrFormat("client read nothing for %d ms with %d events unsent; job cancelled",
+                            service_->options_.stall_timeout.count(),
+                            service_->options_.max_unsent_levels));
+      case StopReason::kShutdown:
+        return grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                            "server shutting down: the job was cancelled when the drain grace "
+                            "period ended");
+      case StopReason::kClientCancelled:
+      case StopReason::kNone:
+        break;
+    }
+    return grpc::Status(grpc::StatusCode::CANCELLED, "cancelled by the client");
+  }
+
+  void Count(const grpc::Status& status) {
+    StatCounters& stats = service_->stats_;
+    if (status.ok()) {
+      ++stats.completed;
+      return;
+    }
+    switch (status.error_code()) {
+      case grpc::StatusCode::CANCELLED:
+        ++stats.client_cancelled;
+        return;
+      case grpc::StatusCode::DEADLINE_EXCEEDED:
+        ++stats.deadline_exceeded;
+        return;
+      case grpc::StatusCode::UNAVAILABLE:
+        ++stats.shutdown_cancelled;
+        return;
+      default:
+        break;
+    }
+    if (stop_reason() == StopReason::kClientStalled) {
+      ++stats.client_stalled;
+    } else {
+      ++stats.failed;
+    }
+  }
+
+  PocketingService* const service_;
+  grpc::CallbackServerContext* const context_;
+  // request_ is owned by gRPC and valid until OnDone.
+  const v1::GenerateToolpathRequest* const request_;
+  const std::string job_id_;
+  std::atomic<int> refs_{1};  // gRPC's, until OnDone
+  PrepareTask prepare_task_;
+
+  // Set before the job is queued (constructor, Prepare, FinishPrepare), then
+  // read-only; the pools' locks order these writes before the reads.
+  std::string label_;
+  Grid grid_;
+  Scheme scheme_ = kDefaultScheme;
+  grpc::Status prepare_status_;
+  Clock::time_point submitted_;
+  std::atomic<bool> queued_{false};  // on the worker pool (not validating)
+
+  // Owned by the worker between TrySubmit and Complete/Abandon.
+  std::unique_ptr<PreparedJob> job_;
+  Clock::time_point started_;
+  grpc::Status run_status_;
+  JobOutcome outcome_;
+
+  std::atomic<int> stop_{static_cast<int>(StopReason::kNone)};
+
+  std::mutex mu_;
+  std::condition_variable space_;  // pending_ shrank, or the stream broke, or stop
+  std::deque<Response> pending_;   // events not yet handed to gRPC
+  Response in_flight_;             // the event being written
+  bool writing_ = false;
+  bool broken_ = false;  // cancelled or a write failed: write nothing more
+  bool job_done_ = false;
+  bool finished_ = false;
+  grpc::Status final_status_;
+};
+
+PocketingService::PocketingService(const ServiceOptions& options, WorkerPool* pool,
+                                   WorkerPool* validators)
+    : options_(options), pool_(pool), validators_(validators), boot_id_(std::random_device{}()) {}
+
+std::string PocketingService::NextJobId() {
+  return absl::StrFormat("%08x-%d", boot_id_, next_job_.fetch_add(1, std::memory_order_relaxed));
+}
+
+grpc::ServerWriteReactor<v1::GenerateToolpathResponse>* PocketingService::GenerateToolpath(
+    grpc::CallbackServerContext* context, const v1::GenerateToolpathRequest* request) {
+  return new ToolpathReactor(this, context, request);
+}
+
+grpc::ServerUnaryReactor* PocketingService::GetServerInfo(grpc::CallbackServerContext* context,
+                                                          const v1::GetServerInfoRequest*,
+                                                          v1::GetServerInfoResponse* response) {
+  response->set_version(POCKETING_VERSION);
+  response->add_schemes(v1::SCHEME_AXIS);
+  response->add_schemes(v1::SCHEME_MULTI_STENCIL);
+  response->add_schemes(v1::SCHEME_EXACT);
+  response->set_max_grid_nodes(options_.limits.max_grid_nodes);
+  response->set_workers(pool_->workers());
+  response->set_queue_capacity(pool_->queue_capacity());
+  response->set_max_request_bytes(options_.max_request_bytes);
+  response->set_max_segments(options_.limits.request.max_segments);
+  response->set_max_label_bytes(options_.limits.request.max_label_bytes);
+  response->set_default_tolerance(kDefaultTolerance);
+  response->set_default_scheme(ToProtoScheme(kDefaultScheme));
+  response->set_draining(draining());
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  reactor->Finish(grpc::Status::OK);
+  return reactor;
+}
+
+void PocketingService::CallStarted() {
+  std::lock_guard<std::mutex> lock(calls_mu_);
+  ++open_calls_;
+}
+
+void PocketingService::CallEnded() {
+  std::lock_guard<std::mutex> lock(calls_mu_);
+  if (--open_calls_ == 0) calls_done_.notify_all();
+}
+
+bool PocketingService::WaitForNoCalls(std::chrono::steady_clock::time_point deadline) {
+  std::unique_lock<std::mutex> lock(calls_mu_);
+  return calls_done_.wait_until(lock, deadline, [this] { return open_calls_ == 0; });
+}
+
+void PocketingService::StartDraining() {
+  draining_.store(true, std::memory_order_release);
+  validators_->StopAccepting();
+  pool_->StopAccepting();
+}
+
+ServiceStats PocketingService::stats() const {
+  ServiceStats s;
+  s.accepted = stats_.accepted.load();
+  s.completed = stats_.completed.load();
+  s.client_cancelled = stats_.client_cancelled.load();
+  s.deadline_exceeded = stats_.deadline_exceeded.load();
+  s.client_stalled = stats_.client_stalled.load();
+  s.shutdown_cancelled = stats_.shutdown_cancelled.load();
+  s.failed = stats_.failed.load();
+  s.rejected_invalid = stats_.rejected_invalid.load();
+  s.rejected_too_large = stats_.rejected_too_large.load();
+  s.rejected_queue_full = stats_.rejected_queue_full.load();
+  s.rejected_draining = stats_.rejected_draining.load();
+  return s;
+}
+
+}  // namespace pocketing::server

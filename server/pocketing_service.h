@@ -1,0 +1,126 @@
+// Copyright 2026 The pocketing Authors. Licensed under the Apache License 2.0.
+//
+// pocketing_service.h: pocketing.v1.PocketingService on gRPC's callback API.
+//
+// GenerateToolpath gets one reactor per call (a ServerWriteReactor). The gRPC
+// thread only queues the request's validation (job_runner.h PrepareJob:
+// linear in the request's size, ~1 s for 10^5 segments) on a small validation
+// pool; a valid job then goes to the worker pool, where the solver runs. Events flow worker ->
+// reactor -> client with one write in flight; when `max_unsent_levels` events wait unsent the
+// worker blocks (a slow client never makes the server buffer a whole job), and when the client
+// reads nothing for `stall_timeout` the job is cancelled and the call with it.
+//
+// A call that is cancelled or whose deadline passes stops its job: a queued
+// job is taken out of the queue, a running one stops within one level's work
+// (core polls the stop flag), its memory is freed and the worker takes the
+// next job.
+//
+// Logging (spdlog, the default logger): one line when a job starts running and
+// one when it ends, with id, label, grid, levels, timings and status.
+
+#ifndef POCKETING_SERVER_POCKETING_SERVICE_H_
+#define POCKETING_SERVER_POCKETING_SERVICE_H_
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <string>
+
+#include "grpcpp/grpcpp.h"
+#include "pocketing/v1/pocketing.grpc.pb.h"
+#include "server/job_runner.h"
+#include "server/worker_pool.h"
+
+namespace pocketing::server {
+
+// kDefaultMaxUnsentLevels is how many events may wait unsent per call before
+// the worker waits for the client.
+inline constexpr uint32_t kDefaultMaxUnsentLevels = 4;
+
+// ServiceOptions configure the service.
+struct ServiceOptions {
+  JobLimits limits;
+  uint32_t max_unsent_levels = kDefaultMaxUnsentLevels;
+  // stall_timeout: a worker that has waited this long for a client to read
+  // cancels the job (the client gets CANCELLED; the log says "client stalled").
+  std::chrono::milliseconds stall_timeout{30000};
+  // max_request_bytes is reported in GetServerInfo (the server builder
+  // enforces it).
+  uint64_t max_request_bytes = 0;
+};
+
+// ServiceStats counts calls by outcome since the service started.
+struct ServiceStats {
+  uint64_t accepted = 0;             // passed validation and admission
+  uint64_t completed = 0;            // streamed their summary
+  uint64_t client_cancelled = 0;     // the client cancelled (running or queued)
+  uint64_t deadline_exceeded = 0;    // the client's deadline passed
+  uint64_t client_stalled = 0;       // the client stopped reading
+  uint64_t shutdown_cancelled = 0;   // cancelled by a drain past its grace
+  uint64_t failed = 0;               // the solver failed
+  uint64_t rejected_invalid = 0;     // INVALID_ARGUMENT
+  uint64_t rejected_too_large = 0;   // RESOURCE_EXHAUSTED: grid too large
+  uint64_t rejected_queue_full = 0;  // RESOURCE_EXHAUSTED: queue full
+  uint64_t rejected_draining = 0;    // UNAVAILABLE: draining
+};
+
+// PocketingService implements pocketing.v1.PocketingService. Thread-safe.
+// Requests are validated on `validators` and solved on `pool`; both must
+// outlive the service, and the service the gRPC server.
+class PocketingService final : public v1::PocketingService::CallbackService {
+ public:
+  PocketingService(const ServiceOptions& options, WorkerPool* pool, WorkerPool* validators);
+
+  grpc::ServerWriteReactor<v1::GenerateToolpathResponse>* GenerateToolpath(
+      grpc::CallbackServerContext* context, const v1::GenerateToolpathRequest* request) override;
+
+  grpc::ServerUnaryReactor* GetServerInfo(grpc::CallbackServerContext* context,
+                                          const v1::GetServerInfoRequest* request,
+                                          v1::GetServerInfoResponse* response) override;
+
+  // StartDraining makes every later GenerateToolpath fail with UNAVAILABLE
+  // and stops the pool accepting jobs. Jobs already accepted go on.
+  void StartDraining();
+
+  // draining reports whether StartDraining was called.
+  bool draining() const { return draining_.load(std::memory_order_acquire); }
+
+  // stats returns the counters (each read atomically; not a snapshot).
+  ServiceStats stats() const;
+
+  // WaitForNoCalls waits until no GenerateToolpath call is open (every
+  // reactor is done), or until `deadline`; returns whether none is open.
+  bool WaitForNoCalls(std::chrono::steady_clock::time_point deadline);
+
+ private:
+  class ToolpathReactor;
+
+  // StatCounters mirrors ServiceStats with atomics.
+  struct StatCounters {
+    std::atomic<uint64_t> accepted{0}, completed{0}, client_cancelled{0}, deadline_exceeded{0},
+        client_stalled{0}, shutdown_cancelled{0}, failed{0}, rejected_invalid{0},
+        rejected_too_large{0}, rejected_queue_full{0}, rejected_draining{0};
+  };
+
+  std::string NextJobId();
+  void CallStarted();
+  void CallEnded();
+
+  const ServiceOptions options_;
+  WorkerPool* const pool_;
+  WorkerPool* const validators_;
+  const uint32_t boot_id_;
+  std::atomic<uint64_t> next_job_{1};
+  std::atomic<bool> draining_{false};
+  StatCounters stats_;
+
+  std::mutex calls_mu_;
+  std::condition_variable calls_done_;
+  uint64_t open_calls_ = 0;
+};
+
+}  // namespace pocketing::server
+
+#endif  // POCKETING_SERVER_POCKETING_SERVICE_H_

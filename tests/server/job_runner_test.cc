@@ -1,0 +1,217 @@
+// Copyright 2026 The pocketing Authors. Licensed under the Apache License 2.0.
+
+#include "server/job_runner.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_format.h"
+#include "server/rpc_status.h"
+#include "tests/server/server_test_util.h"
+#include "tests/testing/fixtures.h"
+
+namespace pocketing::server {
+namespace {
+
+using testing::CircleProto;
+using testing::RectangleProto;
+using testing::RectangleRequest;
+
+struct Events {
+  grpc::Status status;
+  std::vector<v1::GenerateToolpathResponse> events;
+  JobOutcome outcome;
+};
+
+Events RunRequest(const v1::GenerateToolpathRequest& request, const JobLimits& limits = JobLimits(),
+                  const StopRequested& stop = nullptr) {
+  Events out;
+  out.status = RunJob(
+      request, limits, "job-1",
+      [&out](v1::GenerateToolpathResponse&& e) {
+        out.events.push_back(std::move(e));
+        return true;
+      },
+      stop, &out.outcome);
+  return out;
+}
+
+ToolpathOptions Options(Scheme scheme, double r, double s, double h) {
+  ToolpathOptions o;
+  o.scheme = scheme;
+  o.tool_radius = r;
+  o.stepover = s;
+  o.grid_resolution = h;
+  return o;
+}
+
+// The events of a job are accepted, core's levels, the summary.
+void ExpectMatchesCore(const Events& got, const testing::CoreRun& core, const std::string& label) {
+  testing::StreamResult stream;
+  stream.status = got.status;
+  stream.events = got.events;
+  testing::ExpectStreamMatchesCore(stream, core, label);
+  EXPECT_EQ(got.outcome.levels_emitted, core.levels.size());
+}
+
+TEST(JobRunnerTest, RectangleEventsAreCoreLevels) {
+  v1::GenerateToolpathRequest request = RectangleRequest(40, 20, 1.0, 1.5, 0.1);
+  request.set_label("rect");
+  const Events got = RunRequest(request);
+  Pocket pocket;
+  pocket.boundary = pocketing::testing::RectangleLoop(0, 0, 40, 20);
+  const testing::CoreRun core =
+      testing::RunCore(pocket, Options(Scheme::kMultiStencil, 1.0, 1.5, 0.1), kDefaultMaxGridNodes);
+  ASSERT_GE(core.levels.size(), 6u);  // offsets 1, 2.5, ..., < 10
+  ExpectMatchesCore(got, core, "rect");
+  EXPECT_EQ(got.events.front().accepted().scheme(), v1::SCHEME_MULTI_STENCIL);
+  EXPECT_EQ(got.events.front().accepted().job_id(), "job-1");
+  EXPECT_EQ(got.events.back().summary().queue_seconds(), 0.0);
+}
+
+TEST(JobRunnerTest, PocketWithIslandEveryScheme) {
+  for (v1::Scheme scheme : {v1::SCHEME_AXIS, v1::SCHEME_MULTI_STENCIL, v1::SCHEME_EXACT}) {
+    v1::GenerateToolpathRequest request = RectangleRequest(60, 40, 2.0, 2.0, 0.25, scheme);
+    *request.mutable_pocket()->add_islands() = CircleProto(30, 20, 6);
+    const Events got = RunRequest(request);
+    Pocket pocket;
+    pocket.boundary = pocketing::testing::RectangleLoop(0, 0, 60, 40);
+    pocket.islands.push_back(pocketing::testing::CircleLoop({30, 20}, 6));
+    const Scheme core_scheme = scheme == v1::SCHEME_AXIS            ? Scheme::kAxis
+                               : scheme == v1::SCHEME_MULTI_STENCIL ? Scheme::kMultiStencil
+                                                                    : Scheme::kExact;
+    const testing::CoreRun core =
+        testing::RunCore(pocket, Options(core_scheme, 2.0, 2.0, 0.25), kDefaultMaxGridNodes);
+    SCOPED_TRACE(v1::Scheme_Name(scheme));
+    ExpectMatchesCore(got, core, "");
+    // The first level has the boundary's offset and the island's.
+    ASSERT_GE(got.events.size(), 3u);
+    int holes = 0;
+    std::string contours;
+    for (const v1::Contour& c : got.events[1].level().contours()) {
+      holes += c.is_hole();
+      contours += absl::StrFormat("[%d points, hole %d, first (%g, %g)] ", c.points_size(),
+                                  c.is_hole(), c.points(0).x(), c.points(0).y());
+    }
+    EXPECT_EQ(holes, 1) << contours;
+  }
+}
+
+TEST(JobRunnerTest, DefaultsAreAppliedAndReported) {
+  v1::GenerateToolpathRequest request = RectangleRequest(30, 30, 1.0, 1.0, 0.0);
+  request.set_scheme(v1::SCHEME_UNSPECIFIED);
+  JobLimits limits;
+  PreparedJob job;
+  ASSERT_TRUE(PrepareJob(request, limits, "j", &job).ok());
+  EXPECT_EQ(job.options.scheme, kDefaultScheme);
+  EXPECT_EQ(job.options.tolerance, kDefaultTolerance);
+  EXPECT_EQ(job.options.boundary_sample_ratio, 1.0);
+  const double h = ChooseGridResolution(job.boundary.bounds(), job.options, limits.max_grid_nodes);
+  EXPECT_EQ(job.grid.h, h);
+  const v1::GenerateToolpathResponse accepted = AcceptedEvent(job);
+  EXPECT_EQ(accepted.accepted().scheme(), v1::SCHEME_EXACT);
+  EXPECT_EQ(accepted.accepted().grid_resolution(), h);
+  EXPECT_EQ(accepted.accepted().grid_width(), job.grid.width);
+}
+
+TEST(JobRunnerTest, ExplicitGridBeyondLimitIsRefusedWithCounts) {
+  JobLimits limits;
+  limits.max_grid_nodes = 10000;
+  const v1::GenerateToolpathRequest request = RectangleRequest(100, 100, 1.0, 1.0, 0.5);
+  const Events got = RunRequest(request, limits);
+  EXPECT_EQ(got.status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_TRUE(got.events.empty());
+  Box box;
+  box.Extend(Vec2{0, 0});
+  box.Extend(Vec2{100, 100});
+  const double requested = GridNodeCount(box, 0.5);  // (200 + 1 + 4)^2
+  EXPECT_EQ(requested, 205.0 * 205.0);
+  const std::optional<google::rpc::ErrorInfo> info = FindErrorInfo(got.status);
+  ASSERT_TRUE(info.has_value());
+  EXPECT_EQ(info->reason(), "GRID_TOO_LARGE");
+  EXPECT_EQ(info->domain(), kErrorDomain);
+  EXPECT_EQ(info->metadata().at("requested_nodes"), "42025");
+  EXPECT_EQ(info->metadata().at("max_grid_nodes"), "10000");
+  EXPECT_NE(got.status.error_message().find("42025"), std::string::npos);
+  EXPECT_NE(got.status.error_message().find("10000"), std::string::npos);
+}
+
+TEST(JobRunnerTest, AbsurdGridIsRefusedWithoutAllocating) {
+  // 10^14 nodes: refused by arithmetic alone (an allocation would throw).
+  const Events got = RunRequest(RectangleRequest(1000, 1000, 1.0, 1.0, 1e-4));
+  EXPECT_EQ(got.status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_TRUE(got.events.empty());
+}
+
+TEST(JobRunnerTest, ServerChosenGridStaysWithinLimit) {
+  JobLimits limits;
+  limits.max_grid_nodes = 20000;
+  PreparedJob job;
+  ASSERT_TRUE(PrepareJob(RectangleRequest(100, 100, 0.5, 0.5, 0.0), limits, "j", &job).ok());
+  EXPECT_LE(job.grid.node_count(), 20000u);
+  EXPECT_GT(job.grid.h, 0.5 / 4);  // coarsened from min(R, S) / 4 to fit
+}
+
+TEST(JobRunnerTest, StopEndsTheJobAfterTheCurrentLevel) {
+  const v1::GenerateToolpathRequest request = RectangleRequest(40, 40, 1.0, 1.0, 0.1);
+  int levels = 0;
+  Events got;
+  got.status = RunJob(
+      request, JobLimits(), "j",
+      [&](v1::GenerateToolpathResponse&& e) {
+        levels += e.has_level();
+        got.events.push_back(std::move(e));
+        return true;
+      },
+      [&levels] { return levels >= 2; }, &got.outcome);
+  EXPECT_EQ(got.status.error_code(), grpc::StatusCode::CANCELLED);
+  EXPECT_EQ(got.outcome.levels_emitted, 2u);
+  ASSERT_EQ(got.events.size(), 3u);  // accepted + two levels, no summary
+  EXPECT_FALSE(got.events.back().has_summary());
+}
+
+TEST(JobRunnerTest, SinkRefusalCancels) {
+  const v1::GenerateToolpathRequest request = RectangleRequest(20, 20, 1.0, 1.0, 0.1);
+  int calls = 0;
+  const grpc::Status status =
+      RunJob(request, JobLimits(), "j", [&calls](v1::GenerateToolpathResponse&&) {
+        return ++calls < 2;  // accepted ok, first level refused
+      });
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::CANCELLED);
+  EXPECT_EQ(calls, 2);
+}
+
+TEST(JobRunnerTest, MaxLevelsCapsTheStream) {
+  v1::GenerateToolpathRequest request = RectangleRequest(40, 40, 1.0, 1.0, 0.2);
+  request.set_max_levels(3);
+  const Events got = RunRequest(request);
+  ASSERT_TRUE(got.status.ok()) << got.status.error_message();
+  ASSERT_EQ(got.events.size(), 5u);
+  EXPECT_EQ(got.events.back().summary().level_count(), 3u);
+  EXPECT_EQ(got.events[3].level().index(), 2u);
+  EXPECT_DOUBLE_EQ(got.events[3].level().offset(), 3.0);
+}
+
+TEST(JobRunnerTest, InvalidRequestGivesBadRequestAndNoEvents) {
+  v1::GenerateToolpathRequest request = RectangleRequest(40, 40, -1.0, 1.0, 0.2);
+  const Events got = RunRequest(request);
+  EXPECT_EQ(got.status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_TRUE(got.events.empty());
+  const std::optional<google::rpc::BadRequest> bad = FindBadRequest(got.status);
+  ASSERT_TRUE(bad.has_value());
+  ASSERT_GE(bad->field_violations_size(), 1);
+  EXPECT_EQ(bad->field_violations(0).field(), "tool_radius");
+}
+
+TEST(JobRunnerTest, PocketNarrowerThanTheToolGivesNoLevelAndAWarning) {
+  const Events got = RunRequest(RectangleRequest(10, 1, 1.0, 1.0, 0.05));
+  ASSERT_TRUE(got.status.ok()) << got.status.error_message();
+  ASSERT_EQ(got.events.size(), 2u);
+  EXPECT_EQ(got.events.back().summary().level_count(), 0u);
+  EXPECT_GE(got.events.back().summary().warnings_size(), 1);
+}
+
+}  // namespace
+}  // namespace pocketing::server
