@@ -144,24 +144,11 @@ TEST(ExactOffsetTest, Fig10AtACoarseGridIsExact) {
   EXPECT_TRUE(job.summary.warnings.empty()) << job.summary.warnings[0];
 }
 
-// A circle pocket (radius 100) with three circular islands of radius 10, 50
-// from its centre at 120 degrees. Their offsets reach the wall at 20 and each
+// The three-islands pocket: their offsets reach the wall at 20 and each
 // other at 33.3; the levels (R = 4, S = 7) stay clear of the thin crescents
 // those contacts make (where the grid, not the geometry, decides topology).
-const Vec2 kIslandCentres[3] = {{-50, 0}, {25, 43.30127018922193}, {25, -43.30127018922193}};
-
-Pocket ThreeIslands() {
-  Pocket p;
-  p.boundary = CircleLoop({0, 0}, 100);
-  for (Vec2 c : kIslandCentres) p.islands.push_back(CircleLoop(c, 10));
-  return p;
-}
-
-double ThreeIslandsDistance(Vec2 q) {
-  double d = 100.0 - Norm(q);
-  for (Vec2 c : kIslandCentres) d = std::min(d, Distance(q, c) - 10);
-  return d;
-}
+Pocket ThreeIslands() { return testing::ThreeIslandsPocket(); }
+double ThreeIslandsDistance(Vec2 q) { return testing::ThreeIslandsDistance(q); }
 
 // Loop counts (outer, holes) per level of an exactly known field, traced on
 // a fine grid: the reference topology.
@@ -214,24 +201,17 @@ TEST(ExactOffsetTest, CirclePocketWithThreeIslandsIsExact) {
         const Arc* arc = std::get_if<Arc>(&s);
         ASSERT_NE(arc, nullptr);
         double best = Norm(arc->center);
-        for (Vec2 c : kIslandCentres) best = std::min(best, Distance(arc->center, c));
+        for (Vec2 c : testing::ThreeIslandsCentres())
+          best = std::min(best, Distance(arc->center, c));
         EXPECT_LT(best, 1e-12);
       }
     }
   }
 }
 
-// A closed rational cubic NURBS boundary, and an independent evaluator for
-// it (de Boor in homogeneous coordinates, straight from the definition).
-Nurbs BlobCurve() {
-  Nurbs n;
-  n.degree = 3;
-  n.control_points = {{0, -50},  {60, -50},  {95, 0},    {60, 60}, {0, 75},
-                      {-70, 45}, {-85, -20}, {-60, -50}, {0, -50}};
-  n.weights = {1, 1, 2, 1, 1, 0.7, 1, 1, 1};
-  n.knots = {0, 0, 0, 0, 1.0 / 6, 2.0 / 6, 3.0 / 6, 4.0 / 6, 5.0 / 6, 1, 1, 1, 1};
-  return n;
-}
+// An independent evaluator for the blob NURBS: de Boor in homogeneous
+// coordinates, straight from the definition.
+Nurbs BlobCurve() { return testing::BlobCurve(); }
 
 Vec2 DeBoor(const Nurbs& n, double u) {
   const int p = n.degree;
@@ -292,11 +272,7 @@ class BlobDistance {
   std::vector<Vec2> samples_;
 };
 
-Pocket Blob() {
-  Pocket p;
-  p.boundary.segments.push_back(BlobCurve());
-  return p;
-}
+Pocket Blob() { return testing::BlobPocket(); }
 
 TEST(ExactOffsetTest, NurbsPocketMatchesAnIndependentDenseEvaluation) {
   const BlobDistance blob;

@@ -76,6 +76,39 @@ Pocket Fig10Pocket() {
   return pocket;
 }
 
+std::vector<Vec2> ThreeIslandsCentres() {
+  return {{-50, 0}, {25, 43.30127018922193}, {25, -43.30127018922193}};
+}
+
+Pocket ThreeIslandsPocket() {
+  Pocket p;
+  p.boundary = CircleLoop({0, 0}, 100);
+  for (Vec2 c : ThreeIslandsCentres()) p.islands.push_back(CircleLoop(c, 10));
+  return p;
+}
+
+double ThreeIslandsDistance(Vec2 q) {
+  double d = 100.0 - Norm(q);
+  for (Vec2 c : ThreeIslandsCentres()) d = std::min(d, Distance(q, c) - 10);
+  return d;
+}
+
+Nurbs BlobCurve() {
+  Nurbs n;
+  n.degree = 3;
+  n.control_points = {{0, -50},  {60, -50},  {95, 0},    {60, 60}, {0, 75},
+                      {-70, 45}, {-85, -20}, {-60, -50}, {0, -50}};
+  n.weights = {1, 1, 2, 1, 1, 0.7, 1, 1, 1};
+  n.knots = {0, 0, 0, 0, 1.0 / 6, 2.0 / 6, 3.0 / 6, 4.0 / 6, 5.0 / 6, 1, 1, 1, 1};
+  return n;
+}
+
+Pocket BlobPocket() {
+  Pocket p;
+  p.boundary.segments.push_back(BlobCurve());
+  return p;
+}
+
 double RectangleDistance(Vec2 p, double x0, double y0, double x1, double y1) {
   const double dx = std::max({x0 - p.x, 0.0, p.x - x1});
   const double dy = std::max({y0 - p.y, 0.0, p.y - y1});

@@ -64,6 +64,25 @@ Pocket Fig10Pocket();
 // (positive in the region), in closed form.
 double Fig10Distance(Vec2 p);
 
+// ThreeIslandsPocket returns a circle pocket (radius 100 about the origin)
+// with three circular islands of radius 10, 50 from its centre at 120
+// degrees: (-50, 0), (25, 43.30), (25, -43.30).
+Pocket ThreeIslandsPocket();
+
+// ThreeIslandsDistance returns the exact signed distance of
+// ThreeIslandsPocket() at p, in closed form.
+double ThreeIslandsDistance(Vec2 p);
+
+// ThreeIslandsCentres returns the three islands' centres.
+std::vector<Vec2> ThreeIslandsCentres();
+
+// BlobCurve returns a closed rational cubic NURBS (6 spans, one weight of 2
+// and one of 0.7, tangent-continuous where it closes at (0, -50)).
+Nurbs BlobCurve();
+
+// BlobPocket returns the pocket bounded by BlobCurve().
+Pocket BlobPocket();
+
 // RectangleDistance returns the distance from p to the closed rectangle
 // [x0, x1] x [y0, y1] (0 inside).
 double RectangleDistance(Vec2 p, double x0, double y0, double x1, double y1);
