@@ -54,7 +54,8 @@ TEST(ConvertTest, SegmentsRoundTripExactly) {
     differencer.ReportDifferencesToString(&diff);
     EXPECT_TRUE(differencer.Compare(s, back)) << diff;
   }
-  const Nurbs& n = std::get<Nurbs>(*ToCoreSegment(segments[3]));
+  const std::optional<Segment> nurbs_segment = ToCoreSegment(segments[3]);
+  const Nurbs& n = std::get<Nurbs>(*nurbs_segment);
   EXPECT_EQ(n.degree, 2);
   EXPECT_EQ(n.knots.size(), 7u);
   EXPECT_EQ(n.weights[2], 2.0);
