@@ -71,15 +71,14 @@ namespace {
 class Projection {
  public:
   Projection(const Boundary& boundary, const std::vector<uint8_t>& corner_at_start, double level,
-             double h, double tolerance, double scale, ProjectionStats* stats)
+             double h, double tolerance, double scale)
       : b_(boundary),
         features_(boundary.features()),
         corner_at_start_(corner_at_start),
         level_(level),
         h_(h),
         tolerance_(tolerance),
-        eps_(1e-9 * scale),
-        stats_(stats) {}
+        eps_(1e-9 * scale) {}
 
   // Projects grid vertex p from the features of its edge's nodes.
   std::optional<LoopPoint> ProjectVertex(Vec2 p, const uint32_t* cand, const float* seeds,
@@ -762,7 +761,6 @@ class Projection {
   double h_;
   double tolerance_;
   double eps_;
-  ProjectionStats* stats_;
 };
 
 }  // namespace
@@ -772,7 +770,7 @@ Contour OffsetProjector::Project(const ContourLoop& loop, double level,
                                  std::span<const float> node_params, ProjectionStats* stats) const {
   ProjectionStats local;
   if (!stats) stats = &local;
-  Projection proj(boundary_, corner_at_start_, level, h_, tolerance_, scale_, stats);
+  Projection proj(boundary_, corner_at_start_, level, h_, tolerance_, scale_);
 
   // 1. Project every grid vertex.
   std::vector<LoopPoint> pts;
