@@ -31,8 +31,9 @@ inline constexpr uint64_t kDefaultMaxRequestBytes = uint64_t{16} << 20;
 inline constexpr uint32_t kDefaultQueueCapacity = 16;
 
 // kDefaultValidationThreads and kDefaultValidationQueue size the validation
-// pool: validation is linear in the request (about 1 s for 10^5 segments), so
-// two threads keep small requests from waiting long behind a large one.
+// pool: validation is linear in the request (0.75 s at the 10^5-segment
+// limit), so two threads keep small requests from waiting long behind a large
+// one.
 inline constexpr uint32_t kDefaultValidationThreads = 2;
 inline constexpr uint32_t kDefaultValidationQueue = 64;
 

@@ -3,12 +3,13 @@
 // pocketing_service.h: pocketing.v1.PocketingService on gRPC's callback API.
 //
 // GenerateToolpath gets one reactor per call (a ServerWriteReactor). The gRPC
-// thread only queues the request's validation (job_runner.h PrepareJob:
-// linear in the request's size, ~1 s for 10^5 segments) on a small validation
-// pool; a valid job then goes to the worker pool, where the solver runs. Events flow worker ->
-// reactor -> client with one write in flight; when `max_unsent_levels` events wait unsent the
-// worker blocks (a slow client never makes the server buffer a whole job), and when the client
-// reads nothing for `stall_timeout` the job is cancelled and the call with it.
+// thread only queues the request's validation (job_runner.h PrepareJob: linear
+// in the request's size, 0.75 s at the 10^5-segment limit) on a small
+// validation pool; a valid job then goes to the worker pool, where the solver
+// runs. Events flow worker -> reactor -> client with one write in flight; when
+// `max_unsent_levels` events wait unsent the worker blocks (a slow client never
+// makes the server buffer a whole job), and when the client reads nothing for
+// `stall_timeout` the job is cancelled and the call with it.
 //
 // A call that is cancelled or whose deadline passes stops its job: a queued
 // job is taken out of the queue, a running one stops within one level's work
