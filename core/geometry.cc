@@ -574,7 +574,8 @@ CurvePoint GlobalBezier(const Feature& ft, Vec2 q, double upper) {
 // BezierBox returns a box containing the span and within 1e-10·size of the
 // tightest: the union of the control boxes of subdivided pieces, each piece
 // split until its control box lies within the box of the curve points found
-// so far grown by 1e-10·size (or depth 40).
+// so far grown by 1e-10·size (or depth 40, or after 4096 splits in all; only
+// non-finite input gets near that).
 Box BezierBox(const Feature& ft) {
   const Box control = PointsBox(ft.points);
   if (!BezierShapeOk(ft)) return control;
@@ -591,13 +592,14 @@ Box BezierBox(const Feature& ft) {
   Item stack[kStack];
   int n = 0;
   stack[n++] = {HomogeneousOf(ft), 0};
+  int budget = 4096;
   while (n > 0) {
     const Item it = stack[--n];
     const Box cb = bezier_internal::ControlBox(it.h);
     const Box allowed = inner.Inflated(eps);
     const bool inside = cb.min.x >= allowed.min.x && cb.min.y >= allowed.min.y &&
                         cb.max.x <= allowed.max.x && cb.max.y <= allowed.max.y;
-    if (inside || it.depth >= 40 || n + 2 > kStack) {
+    if (inside || it.depth >= 40 || n + 2 > kStack || --budget < 0) {
       result.Extend(cb);
       continue;
     }
@@ -1291,6 +1293,41 @@ CurvePoint ClosestPointBelow(const Feature& f, Vec2 q, double upper) {
   return GlobalBezier(f, q, upper);
 }
 
+namespace {
+
+int ArcChords(const Feature& f, double max_deviation, int max_chords) {
+  const double sweep = std::abs(f.sweep_angle);
+  double n = std::ceil(sweep / (kPi / 8.0));
+  if (max_deviation < f.radius) {
+    const double step = 2.0 * std::acos(1.0 - max_deviation / f.radius);
+    if (step > 0.0) n = std::max(n, std::ceil(sweep / step));
+  }
+  return static_cast<int>(Clamp(n, 1.0, static_cast<double>(max_chords)));
+}
+
+}  // namespace
+
+int EstimateChords(const Feature& f, double max_deviation, int max_chords) {
+  max_chords = std::max(max_chords, 1);
+  switch (f.kind) {
+    case FeatureKind::kLine:
+      return 1;
+    case FeatureKind::kArc:
+      return ArcChords(f, max_deviation, max_chords);
+    case FeatureKind::kBezier:
+      break;
+  }
+  if (!BezierShapeOk(f)) return 1;
+  // FlattenFeature's flatness measure (the control points' distance from the
+  // chord) shrinks about 4x per halving: n pieces take it from m to m / n^2.
+  double m = 0.0;
+  for (int k = 1; k < f.degree; ++k) {
+    m = std::max(m, ClosestPointOnLine(f.points.front(), f.points.back(), f.points[k]).distance);
+  }
+  const double n = max_deviation > 0.0 ? std::ceil(std::sqrt(m / max_deviation)) : max_chords;
+  return static_cast<int>(Clamp(n, 2.0, static_cast<double>(max_chords)));
+}
+
 void FlattenFeature(const Feature& f, double max_deviation, int max_chords,
                     std::vector<Vec2>* out) {
   max_chords = std::max(max_chords, 1);
@@ -1300,13 +1337,7 @@ void FlattenFeature(const Feature& f, double max_deviation, int max_chords,
       out->push_back(f.b);
       return;
     case FeatureKind::kArc: {
-      const double sweep = std::abs(f.sweep_angle);
-      double n = std::ceil(sweep / (kPi / 8.0));
-      if (max_deviation < f.radius) {
-        const double step = 2.0 * std::acos(1.0 - max_deviation / f.radius);
-        if (step > 0.0) n = std::max(n, std::ceil(sweep / step));
-      }
-      const int chords = static_cast<int>(Clamp(n, 1.0, static_cast<double>(max_chords)));
+      const int chords = ArcChords(f, max_deviation, max_chords);
       for (int i = 0; i < chords; ++i) out->push_back(PointAt(f, static_cast<double>(i) / chords));
       out->push_back(EndPoint(f));
       return;

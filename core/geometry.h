@@ -211,10 +211,15 @@ double Length(const Feature& feature);
 Box BoundingBox(const Feature& feature);
 
 // ClosestPoint returns the global closest point of the feature to q: closed
-// form for lines and arcs; for Bézier spans, subdivision on the convex hull
-// bound followed by safeguarded Newton-Raphson, so it never returns a local
-// minimum that is not the closest. Distances are exact to ~1e-12 relative to
-// the feature's size.
+// form for lines and arcs; for Bézier spans, branch and bound over subdivided
+// pieces followed by safeguarded Newton-Raphson, so it never returns a local
+// minimum that is not the closest. The bound on a piece is the smallest ratio
+// of the Bernstein coefficients of |A - q·W|^2 and W^2 (A, W the homogeneous
+// numerator and weight; valid because weights > 0, like the convex hull, but
+// tighter: exact where the distance is constant, e.g. at the centre of an
+// exact rational circle). t = 0 and t = 1 are always candidates. Distances
+// are exact to ~1e-12 relative to the feature's size (pieces whose bound is
+// within 1e-12·size of the best are dropped). Cost: about 3 us for a cubic.
 CurvePoint ClosestPoint(const Feature& feature, Vec2 q);
 
 // ClosestPointNear returns a local closest point of the feature to q found

@@ -37,6 +37,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // tolerance.
 constexpr double kFlattenFraction = 1.0 / 64.0;
 constexpr int kMaxChordsPerFeature = 1 << 14;
+// kChordBudget: the flattening is coarsened to keep about this many chords.
+constexpr double kChordBudget = 1 << 21;
 
 // Adjacent pieces "overlap beyond their joint" when they fold back onto each
 // other: two chords meet at an angle below kFoldAngle (1 degree), or two
@@ -45,9 +47,16 @@ constexpr int kMaxChordsPerFeature = 1 << 14;
 constexpr double kFoldAngle = kPi / 180.0;
 const double kFoldRatio = std::sin(0.5 * kPi / 180.0);
 
-// kMaxHits caps the close pairs recorded (a badly broken input could have
-// millions); kMaxSelfDefectsPerLoop caps the defects reported per loop.
-constexpr size_t kMaxHits = size_t{1} << 20;
+// kMaxHits caps the close pairs recorded: once reached, the search stops (a
+// badly broken input could have billions; the report is capped anyway).
+// kMaxSelfDefectsPerLoop caps the defects reported per loop.
+constexpr size_t kMaxHits = size_t{1} << 16;
+
+// kMaxPairTests bounds the chord pairs measured (a few seconds of work).
+// Pockets checked so far need about one per chord; only geometry piled up in
+// one place (thousands of chords per grid cell) gets near it, and is then
+// refused rather than checked for minutes.
+constexpr uint64_t kMaxPairTests = uint64_t{1} << 27;
 constexpr size_t kMaxSelfDefectsPerLoop = 8;
 
 std::string Num(double v) {
@@ -84,20 +93,24 @@ struct FlatLoops {
   Vec2 B(uint32_t i) const { return v[Next(i)]; }
 };
 
-// AppendLoop flattens a loop (all segments usable) into fl as loop `id`.
+// AppendLoop flattens a loop (all segments usable, decomposed into
+// `features`) into fl as loop `id`, with chords within `deviation`.
 // Pieces: each line, arc and polyline piece is one; a cubic or NURBS segment
 // is one piece however many spans it has (spans may be arbitrarily short).
-void AppendLoop(const Loop& loop, uint32_t id, double tolerance, FlatLoops* fl) {
+void AppendLoop(const Loop& loop, const std::vector<Feature>& features, uint32_t id,
+                double deviation, FlatLoops* fl) {
   const uint32_t first = static_cast<uint32_t>(fl->v.size());
   uint32_t piece = 0;
   std::vector<Vec2> pts;
+  size_t next_feature = 0;
   for (size_t j = 0; j < loop.segments.size(); ++j) {
     const Segment& seg = loop.segments[j];
     const bool piece_per_feature = std::holds_alternative<Polyline>(seg);
-    for (const Feature& f : Decompose(seg, static_cast<uint32_t>(j))) {
+    for (; next_feature < features.size() && features[next_feature].segment_index == j;
+         ++next_feature) {
+      const Feature& f = features[next_feature];
       pts.clear();
-      geometry_internal::FlattenFeature(f, tolerance * kFlattenFraction, kMaxChordsPerFeature,
-                                        &pts);
+      geometry_internal::FlattenFeature(f, deviation, kMaxChordsPerFeature, &pts);
       for (size_t k = 0; k + 1 < pts.size(); ++k) {
         if (fl->v.size() > first && fl->v.back() == pts[k]) continue;
         fl->v.push_back(pts[k]);
@@ -292,12 +305,83 @@ std::vector<PocketDefect> CheckPocket(const Pocket& pocket, double tolerance) {
     if (out.empty()) flattenable[l] = 1;
   }
 
-  // Flatten the closed loops. Loops left out get no chords.
+  // Coordinates must be resolvable to the tolerance: |x|, |y| <= 1e12·tol
+  // (a double then still has 1e-4·tol to spare), and <= 1e100 so that no
+  // squared length overflows.
+  {
+    double reach = 0.0;
+    for (uint32_t l = 0; l < loop_count; ++l) {
+      if (!flattenable[l]) continue;
+      for (const Segment& seg : loops[l]->segments) {
+        const Box box = BoundingBox(seg);
+        reach = std::max({reach, std::abs(box.min.x), std::abs(box.min.y), std::abs(box.max.x),
+                          std::abs(box.max.y)});
+      }
+    }
+    if (!(reach <= 1e12 * tolerance) || !(reach <= 1e100)) {
+      for (uint32_t l = 0; l < loop_count; ++l) {
+        for (PocketDefect& d : own[l]) defects.push_back(std::move(d));
+      }
+      defects.push_back({-1, -1, "tolerance",
+                         "coordinates up to " + Num(reach) +
+                             " cannot be resolved to the tolerance " + Num(tolerance) +
+                             " (at most 1e12 times the tolerance, and 1e100)"});
+      return defects;
+    }
+  }
+
+  // Flatten the closed loops (loops left out get no chords), within
+  // tolerance/64, or coarser when that would take more than kChordBudget
+  // chords (chord counts go as deviation^-1/2).
+  std::vector<std::vector<Feature>> features(loop_count);
+  double deviation = tolerance * kFlattenFraction;
+  {
+    // Uncapped estimates at `deviation`; at deviation·s each count scales by
+    // s^-1/2 (then capped). Find the smallest s >= 1 within the budget.
+    std::vector<double> counts;
+    for (uint32_t l = 0; l < loop_count; ++l) {
+      if (!flattenable[l]) continue;
+      for (size_t j = 0; j < loops[l]->segments.size(); ++j) {
+        for (Feature& f : Decompose(loops[l]->segments[j], static_cast<uint32_t>(j))) {
+          counts.push_back(geometry_internal::EstimateChords(f, deviation, 1 << 30));
+          features[l].push_back(std::move(f));
+        }
+      }
+    }
+    auto total = [&counts](double scale) {
+      double sum = 0.0;
+      for (double c : counts) {
+        sum += std::max(1.0, std::min<double>(kMaxChordsPerFeature, c / std::sqrt(scale)));
+      }
+      return sum;
+    };
+    if (total(1.0) > kChordBudget) {
+      double lo = 1.0, hi = 2.0;
+      for (int i = 0; i < 200 && total(hi) > kChordBudget; ++i) hi *= 4.0;
+      for (int i = 0; i < 60; ++i) {
+        const double mid = std::sqrt(lo * hi);
+        (total(mid) > kChordBudget ? lo : hi) = mid;
+      }
+      deviation *= hi;
+    }
+  }
   FlatLoops fl;
   fl.begin.push_back(0);
+  {
+    size_t expected = 0;
+    for (uint32_t l = 0; l < loop_count; ++l) {
+      for (const Feature& f : features[l]) {
+        expected += geometry_internal::EstimateChords(f, deviation, kMaxChordsPerFeature);
+      }
+    }
+    fl.v.reserve(expected);
+    fl.loop.reserve(expected);
+    fl.segment.reserve(expected);
+    fl.piece.reserve(expected);
+  }
   for (uint32_t l = 0; l < loop_count; ++l) {
     if (flattenable[l]) {
-      AppendLoop(*loops[l], l, tolerance, &fl);
+      AppendLoop(*loops[l], features[l], l, deviation, &fl);
     } else {
       fl.begin.push_back(static_cast<uint32_t>(fl.v.size()));
       fl.pieces.push_back(0);
@@ -328,11 +412,13 @@ std::vector<PocketDefect> CheckPocket(const Pocket& pocket, double tolerance) {
   std::vector<ContactHit> contacts;
   const ChordGrid grid = BuildChordGrid(fl, tolerance, 0.5 * tolerance);
   const double self_limit = 0.5 * tolerance;
-  for (size_t g0 = 0; g0 < grid.entries.size();) {
+  uint64_t pair_tests = 0;
+  for (size_t g0 = 0; g0 < grid.entries.size() && self_hits.size() + contacts.size() < kMaxHits &&
+                      pair_tests < kMaxPairTests;) {
     size_t g1 = g0;
     const uint64_t key = grid.entries[g0].first;
     while (g1 < grid.entries.size() && grid.entries[g1].first == key) ++g1;
-    for (size_t p = g0; p < g1; ++p) {
+    for (size_t p = g0; p < g1 && self_hits.size() + contacts.size() < kMaxHits; ++p) {
       const uint32_t i = grid.entries[p].second;
       if (!flattenable[fl.loop[i]]) continue;
       const Vec2 a0 = fl.A(i), a1 = fl.B(i);
@@ -343,6 +429,7 @@ std::vector<PocketDefect> CheckPocket(const Pocket& pocket, double tolerance) {
         const bool same = li == lj;
         const double limit = same ? self_limit : tolerance;
         const Vec2 b0 = fl.A(j), b1 = fl.B(j);
+        ++pair_tests;
         // Box gap test first.
         const double gx = std::max(std::min(b0.x, b1.x) - std::max(a0.x, a1.x),
                                    std::min(a0.x, a1.x) - std::max(b0.x, b1.x));
@@ -366,10 +453,10 @@ std::vector<PocketDefect> CheckPocket(const Pocket& pocket, double tolerance) {
             path = std::min(path, fl.length[li] - path);
             hit = d < kFoldRatio * path;
           }
-          if (hit && self_hits.size() < kMaxHits) {
+          if (hit) {
             self_hits.push_back(MakeSelfHit(li, fl.segment[i], fl.segment[j], d, false));
           }
-        } else if (contacts.size() < kMaxHits) {
+        } else {
           ContactHit c;
           const bool i_low = li < lj;
           c.loop_lo = i_low ? li : lj;
@@ -382,6 +469,17 @@ std::vector<PocketDefect> CheckPocket(const Pocket& pocket, double tolerance) {
       }
     }
     g0 = g1;
+  }
+
+  if (pair_tests >= kMaxPairTests) {
+    for (uint32_t l = 0; l < loop_count; ++l) {
+      for (PocketDefect& d : own[l]) defects.push_back(std::move(d));
+    }
+    defects.push_back({-1, -1, "",
+                       "the pocket is too dense to check: more than " +
+                           std::to_string(kMaxPairTests) +
+                           " pairs of pieces lie within the tolerance of each other"});
+    return defects;
   }
 
   // Self-intersection defects, per loop, by segment pair.
@@ -541,6 +639,44 @@ void JoinLoop(std::vector<Feature>& fs, size_t begin, size_t end, double toleran
   }
 }
 
+// kMaxIndexDepth bounds the index tree's depth (median splits give
+// log2(items / kLeafItems) + 1, far below it); Nearest's stack is sized by it.
+constexpr int kMaxIndexDepth = 48;
+constexpr uint32_t kLeafItems = 4;
+
+// BuildIndexNode appends the node for items [begin, end) and its subtree to
+// `nodes` (depth-first: the left child right after its parent) and returns
+// its index. Inner nodes split their items at the median of the box centres
+// along the wider axis of the centres' box.
+template <class Item, class Node>
+uint32_t BuildIndexNode(std::vector<Item>& items, uint32_t begin, uint32_t end, int depth,
+                        std::vector<Node>* nodes) {
+  const uint32_t id = static_cast<uint32_t>(nodes->size());
+  nodes->push_back(Node{});
+  auto centre = [](const Item& it) { return (it.box.min + it.box.max) * 0.5; };
+  Box box, centres;
+  for (uint32_t k = begin; k < end; ++k) {
+    box.Extend(items[k].box);
+    centres.Extend(centre(items[k]));
+  }
+  (*nodes)[id].box = box;
+  if (end - begin <= kLeafItems || depth + 1 >= kMaxIndexDepth) {
+    (*nodes)[id].begin = begin;
+    (*nodes)[id].end = end;
+    return id;
+  }
+  const bool by_x = centres.width() >= centres.height();
+  const uint32_t mid = begin + (end - begin) / 2;
+  std::nth_element(items.begin() + begin, items.begin() + mid, items.begin() + end,
+                   [&](const Item& a, const Item& b) {
+                     return by_x ? centre(a).x < centre(b).x : centre(a).y < centre(b).y;
+                   });
+  BuildIndexNode(items, begin, mid, depth + 1, nodes);
+  const uint32_t right = BuildIndexNode(items, mid, end, depth + 1, nodes);
+  (*nodes)[id].right = right;
+  return id;
+}
+
 }  // namespace
 
 Boundary Boundary::Build(const Pocket& pocket, double tolerance) {
@@ -578,58 +714,35 @@ Boundary Boundary::Build(const Pocket& pocket, double tolerance) {
     b.loop_begin_.push_back(static_cast<uint32_t>(last));
   }
   const uint32_t n = static_cast<uint32_t>(b.features_.size());
-  b.feature_boxes_.reserve(n);
   Box all;
+  std::vector<Box> boxes(n);
   for (uint32_t i = 0; i < n; ++i) {
-    b.feature_boxes_.push_back(BoundingBox(b.features_[i]));
-    all.Extend(b.feature_boxes_.back());
-    if (b.feature_loop_[i] == 0) b.bounds_.Extend(b.feature_boxes_.back());
+    boxes[i] = BoundingBox(b.features_[i]);
+    all.Extend(boxes[i]);
+    if (b.feature_loop_[i] == 0) b.bounds_.Extend(boxes[i]);
   }
   if (n == 0) return b;
 
-  // Index: about one bucket per feature, at most 2048 x 2048, over the box
-  // of every feature.
-  const double w = all.width(), h = all.height();
-  const double extent = std::max(w, h);
-  double cell = w > 0.0 && h > 0.0 ? std::sqrt(w * h / n) : extent / n;
-  cell = std::max(cell, extent / 2048.0);
-  if (!(cell > 0.0) || !std::isfinite(cell)) cell = 1.0;
-  b.index_origin_ = all.min;
-  b.index_cell_ = cell;
-  b.index_width_ = static_cast<int>(std::min(w / cell, 4096.0)) + 1;
-  b.index_height_ = static_cast<int>(std::min(h / cell, 4096.0)) + 1;
+  // Index items: pieces of at most extent/64, boxes inflated by 1e-9·extent
+  // so that rounding in the pieces never leaves a point of a feature outside.
+  const double extent = std::max(all.width(), all.height());
   const double pad = 1e-9 * extent + 1e-300;
-  std::vector<std::pair<uint32_t, uint32_t>> entries;
-  std::vector<Box> boxes;
-  auto column = [&b](double x) {
-    const double c = std::floor((x - b.index_origin_.x) / b.index_cell_);
-    return static_cast<int>(std::clamp(c, 0.0, static_cast<double>(b.index_width_ - 1)));
-  };
-  auto row = [&b](double y) {
-    const double c = std::floor((y - b.index_origin_.y) / b.index_cell_);
-    return static_cast<int>(std::clamp(c, 0.0, static_cast<double>(b.index_height_ - 1)));
-  };
+  std::vector<Box> pieces;
   for (uint32_t i = 0; i < n; ++i) {
-    boxes.clear();
-    geometry_internal::CoverBoxes(b.features_[i], cell, &boxes);
-    for (const Box& box : boxes) {
-      if (box.empty()) continue;
-      const Box g = box.Inflated(pad);
-      for (int cy = row(g.min.y); cy <= row(g.max.y); ++cy) {
-        for (int cx = column(g.min.x); cx <= column(g.max.x); ++cx) {
-          entries.push_back({static_cast<uint32_t>(cy * b.index_width_ + cx), i});
-        }
-      }
+    pieces.clear();
+    const bool small = std::max(boxes[i].width(), boxes[i].height()) <= extent / 64.0;
+    if (small) {
+      pieces.push_back(boxes[i]);
+    } else {
+      geometry_internal::CoverBoxes(b.features_[i], extent / 64.0, &pieces);
+    }
+    for (const Box& box : pieces) {
+      if (!box.empty()) b.index_items_.push_back({box.Inflated(pad), i});
     }
   }
-  std::sort(entries.begin(), entries.end());
-  entries.erase(std::unique(entries.begin(), entries.end()), entries.end());
-  const size_t cells = static_cast<size_t>(b.index_width_) * b.index_height_;
-  b.bucket_begin_.assign(cells + 1, 0);
-  for (const auto& e : entries) ++b.bucket_begin_[e.first + 1];
-  for (size_t c = 0; c < cells; ++c) b.bucket_begin_[c + 1] += b.bucket_begin_[c];
-  b.bucket_features_.resize(entries.size());
-  for (size_t k = 0; k < entries.size(); ++k) b.bucket_features_[k] = entries[k].second;
+  b.index_nodes_.reserve(2 * (b.index_items_.size() / kLeafItems + 1));
+  BuildIndexNode(b.index_items_, 0, static_cast<uint32_t>(b.index_items_.size()), 0,
+                 &b.index_nodes_);
   return b;
 }
 
@@ -643,72 +756,77 @@ uint32_t Boundary::PreviousFeature(uint32_t feature) const {
   return feature == loop_begin_[l] ? loop_begin_[l + 1] - 1 : feature - 1;
 }
 
+namespace {
+
+// SquaredDistanceToBox is DistanceToBox squared, without hypot (the index
+// compares squared distances: hypot costs more than the rest of a visit).
+inline double SquaredDistanceToBox(Vec2 p, const Box& b) {
+  const double dx = std::max(std::max(b.min.x - p.x, p.x - b.max.x), 0.0);
+  const double dy = std::max(std::max(b.min.y - p.y, p.y - b.max.y), 0.0);
+  return dx * dx + dy * dy;
+}
+
+}  // namespace
+
 BoundaryPoint Boundary::Nearest(Vec2 q) const {
   BoundaryPoint best;
   best.point = q;
   best.distance = kInf;
-  if (features_.empty() || index_width_ == 0 || !IsFinite(q)) {
-    if (!IsFinite(q)) best.distance = std::numeric_limits<double>::quiet_NaN();
+  if (!IsFinite(q)) {
+    best.distance = std::numeric_limits<double>::quiet_NaN();
     return best;
   }
-  const double fx = std::floor((q.x - index_origin_.x) / index_cell_);
-  const double fy = std::floor((q.y - index_origin_.y) / index_cell_);
-  const int ci = static_cast<int>(std::clamp(fx, 0.0, static_cast<double>(index_width_ - 1)));
-  const int cj = static_cast<int>(std::clamp(fy, 0.0, static_cast<double>(index_height_ - 1)));
-  // A small cache of measured features: a feature listed in several buckets
-  // is measured once (usually).
+  if (index_nodes_.empty()) return best;
+  // A small cache of measured features: a feature cut into several items is
+  // measured once (usually).
   constexpr int kCache = 16;
   uint32_t cache[kCache];
   int cache_size = 0, cache_next = 0;
-  auto visit = [&](int cx, int cy) {
-    const size_t c = static_cast<size_t>(cy) * index_width_ + cx;
-    for (uint32_t k = bucket_begin_[c]; k < bucket_begin_[c + 1]; ++k) {
-      const uint32_t f = bucket_features_[k];
-      if (!(DistanceToBox(q, feature_boxes_[f]) < best.distance)) continue;
-      bool seen = false;
-      for (int i = 0; i < cache_size && !seen; ++i) seen = cache[i] == f;
-      if (seen) continue;
-      cache[cache_next] = f;
-      cache_next = (cache_next + 1) % kCache;
-      cache_size = std::min(cache_size + 1, kCache);
-      const CurvePoint cp = geometry_internal::ClosestPointBelow(features_[f], q, best.distance);
-      if (cp.distance < best.distance) {
-        best.feature = f;
-        best.t = cp.parameter;
-        best.point = cp.point;
-        best.distance = cp.distance;
-      }
-    }
+  struct Pending {
+    uint32_t node;
+    double bound;  // squared distance to the node's box
   };
-  for (int r = 0;; ++r) {
-    const int i0 = ci - r, i1 = ci + r, j0 = cj - r, j1 = cj + r;
-    const int ci0 = std::max(i0, 0), ci1 = std::min(i1, index_width_ - 1);
-    const int cj0 = std::max(j0, 0), cj1 = std::min(j1, index_height_ - 1);
-    if (j0 >= 0) {
-      for (int cx = ci0; cx <= ci1; ++cx) visit(cx, j0);
+  double best_sq = kInf;
+  Pending stack[kMaxIndexDepth + 2];
+  int top = 0;
+  stack[top++] = {0, SquaredDistanceToBox(q, index_nodes_[0].box)};
+  while (top > 0) {
+    const Pending p = stack[--top];
+    if (!(p.bound < best_sq)) continue;
+    const IndexNode& node = index_nodes_[p.node];
+    if (node.right == 0) {
+      for (uint32_t k = node.begin; k < node.end; ++k) {
+        const IndexItem& item = index_items_[k];
+        if (!(SquaredDistanceToBox(q, item.box) < best_sq)) continue;
+        bool seen = false;
+        for (int c = 0; c < cache_size && !seen; ++c) seen = cache[c] == item.feature;
+        if (seen) continue;
+        cache[cache_next] = item.feature;
+        cache_next = (cache_next + 1) % kCache;
+        cache_size = std::min(cache_size + 1, kCache);
+        const CurvePoint cp =
+            geometry_internal::ClosestPointBelow(features_[item.feature], q, best.distance);
+        if (cp.distance < best.distance) {
+          best.feature = item.feature;
+          best.t = cp.parameter;
+          best.point = cp.point;
+          best.distance = cp.distance;
+          best_sq = cp.distance * cp.distance;
+        }
+      }
+      continue;
     }
-    if (j1 < index_height_ && j1 != j0) {
-      for (int cx = ci0; cx <= ci1; ++cx) visit(cx, j1);
+    const uint32_t a = p.node + 1, c = node.right;
+    const double da = SquaredDistanceToBox(q, index_nodes_[a].box);
+    const double dc = SquaredDistanceToBox(q, index_nodes_[c].box);
+    // Push the farther child first so that the nearer one is searched first.
+    if (da <= dc) {
+      stack[top++] = {c, dc};
+      stack[top++] = {a, da};
+    } else {
+      stack[top++] = {a, da};
+      stack[top++] = {c, dc};
     }
-    const int inner0 = std::max(j0 + 1, cj0), inner1 = std::min(j1 - 1, cj1);
-    if (i0 >= 0) {
-      for (int cy = inner0; cy <= inner1; ++cy) visit(i0, cy);
-    }
-    if (i1 < index_width_ && i1 != i0) {
-      for (int cy = inner0; cy <= inner1; ++cy) visit(i1, cy);
-    }
-    // Every feature not yet seen lies in buckets outside the square of rings
-    // 0..r, hence at least `bound` away.
-    double bound = kInf;
-    if (i0 - 1 >= 0) bound = std::min(bound, q.x - (index_origin_.x + i0 * index_cell_));
-    if (i1 + 1 < index_width_) {
-      bound = std::min(bound, index_origin_.x + (i1 + 1) * index_cell_ - q.x);
-    }
-    if (j0 - 1 >= 0) bound = std::min(bound, q.y - (index_origin_.y + j0 * index_cell_));
-    if (j1 + 1 < index_height_) {
-      bound = std::min(bound, index_origin_.y + (j1 + 1) * index_cell_ - q.y);
-    }
-    if (bound == kInf || best.distance <= bound) break;
   }
   return best;
 }

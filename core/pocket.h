@@ -86,7 +86,16 @@ struct PocketDefect {
 //    island with the higher loop number, at its segment nearest the contact;
 //    "inside another island" is reported on the inner island;
 //  - a tolerance that is not positive and finite is one defect with loop -1,
-//    segment -1, field "tolerance".
+//    segment -1, field "tolerance"; so are coordinates beyond 1e12·tolerance
+//    or 1e100 (a double cannot resolve them to the tolerance), after which
+//    nothing else is checked;
+//  - work is bounded: the flattening is coarsened (so thresholds get less
+//    exact) when it would take more than 2^21 chords, or more than 2^14 for
+//    one feature (an arc of radius above ~1e6·tolerance); the search stops
+//    after 2^16 close pairs (the report is capped anyway); and a pocket that
+//    needs more than 2^27 chord-pair measurements (pieces piled up in one
+//    place, or ~10^5 long walls closer than a grid cell) is refused with one
+//    defect (loop -1, segment -1) instead of being checked for minutes.
 std::vector<PocketDefect> CheckPocket(const Pocket& pocket, double tolerance);
 
 // BoundaryPoint is a point of the pocket's boundary: the feature it lies on,
@@ -165,22 +174,29 @@ class Boundary {
   std::vector<LoopId> feature_loop_;
   std::vector<uint32_t> loop_begin_ = {0};  // loop_count() + 1 entries
   std::vector<uint8_t> region_on_left_;
-  std::vector<Box> feature_boxes_;  // BoundingBox of each feature
   Box bounds_;
 
-  // Spatial index: a uniform grid of buckets over the box of every feature,
-  // about one bucket per feature, each listing the features that may pass
-  // through it (lines and arcs cut into pieces about a bucket long, Bézier
-  // spans subdivided until their control boxes fit, each piece registered by
-  // its slightly inflated box). Nearest visits rings of buckets around q until
-  // the ring's distance exceeds the best distance found, so the answer does
-  // not depend on the bucket size (only the cost does).
-  Vec2 index_origin_;
-  double index_cell_ = 1.0;
-  int index_width_ = 0;
-  int index_height_ = 0;
-  std::vector<uint32_t> bucket_begin_;  // index_width_ * index_height_ + 1
-  std::vector<uint32_t> bucket_features_;
+  // Spatial index: a bounding-volume hierarchy over pieces of the features
+  // (lines and arcs cut into pieces at most 1/64 of the pocket's extent long,
+  // Bézier spans subdivided until their control boxes fit, each piece's box
+  // slightly inflated; small features are one piece). Nearest descends it
+  // nearer child first and prunes every node whose box is farther than the
+  // best distance found, so the answer is exact whatever the tree's shape and
+  // the cost grows with the number of features near q. (A uniform bucket grid
+  // was the first design; its cost grows with (distance to the boundary /
+  // bucket size)^2, which is too slow for queries deep inside large pockets.)
+  struct IndexItem {
+    Box box;
+    uint32_t feature = 0;
+  };
+  struct IndexNode {
+    Box box;
+    uint32_t begin = 0;  // leaf: items [begin, end)
+    uint32_t end = 0;
+    uint32_t right = 0;  // inner node: children at this + 1 and `right`; 0 for a leaf
+  };
+  std::vector<IndexItem> index_items_;
+  std::vector<IndexNode> index_nodes_;
 };
 
 }  // namespace pocketing

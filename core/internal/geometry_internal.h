@@ -28,6 +28,11 @@ CurvePoint ClosestPointBelow(const Feature& feature, Vec2 q, double upper);
 void FlattenFeature(const Feature& feature, double max_deviation, int max_chords,
                     std::vector<Vec2>* out);
 
+// EstimateChords returns about how many chords FlattenFeature would make
+// (exact for lines and arcs; from the control polygon's second differences
+// for Bézier spans), at most max_chords.
+int EstimateChords(const Feature& feature, double max_deviation, int max_chords);
+
 // CoverBoxes appends to `out` boxes whose union contains the feature, each no
 // larger than about `cell` on a side (a line or an arc is cut into pieces of
 // length <= cell, a Bézier span subdivided until its control box fits),

@@ -802,6 +802,25 @@ TEST(FlattenTest, ChordsStayWithinDeviation) {
   }
 }
 
+TEST(FlattenTest, EstimateBoundsTheChordCount) {
+  for (const NamedSegment& c : AllCurves()) {
+    SCOPED_TRACE(c.name);
+    for (const Feature& f : Decompose(c.segment, 0)) {
+      for (double dev : {1e-2, 1e-4, 1e-6}) {
+        std::vector<Vec2> pts;
+        geometry_internal::FlattenFeature(f, dev, 1 << 14, &pts);
+        const int actual = static_cast<int>(pts.size()) - 1;
+        const int estimate = geometry_internal::EstimateChords(f, dev, 1 << 14);
+        // Never much below (the chord budget relies on it), and not wildly
+        // conservative (a nearly folded span may need far fewer chords
+        // than its control polygon suggests).
+        EXPECT_GE(4 * estimate + 2, actual) << dev;
+        EXPECT_LE(estimate, 16 * actual + 16) << dev;
+      }
+    }
+  }
+}
+
 TEST(AreaIntegralTest, ClosedCurvesGiveTheirArea) {
   double area = 0.0;
   for (const Feature& f : Decompose(Segment{CircleNurbs({5, 7}, 2.0)}, 0)) {

@@ -343,6 +343,35 @@ TEST(CheckPocketTest, BadTolerance) {
   }
 }
 
+TEST(CheckPocketTest, CoordinatesBeyondTheToleranceRange) {
+  // |x| up to 1e12·tolerance resolve; beyond, a pocket-level defect.
+  Pocket p;
+  p.boundary = Rect(1e8, 0, 1e8 + 10, 10);
+  EXPECT_TRUE(CheckPocket(p, kTol).empty());
+  p.boundary = Rect(2e9, 0, 2e9 + 10, 10);
+  const auto ds = CheckPocket(p, kTol);
+  ASSERT_EQ(ds.size(), 1u) << Describe(ds);
+  EXPECT_EQ(ds[0].loop, -1);
+  EXPECT_EQ(ds[0].field, "tolerance");
+  // And beyond 1e100 whatever the tolerance.
+  p.boundary = Rect(0, 0, 1e101, 1e101);
+  EXPECT_EQ(CheckPocket(p, 1e95).size(), 1u);
+}
+
+TEST(CheckPocketTest, ThousandsOfCoincidentIslandsStopEarly) {
+  // Every pair of 3000 identical islands touches: the search stops after
+  // enough hits instead of measuring all 4.5 million pairs of pairs.
+  Pocket p;
+  p.boundary = Rect(0, 0, 10, 10);
+  for (int i = 0; i < 3000; ++i) p.islands.push_back(Rect(2, 2, 4, 4, false));
+  const auto ds = CheckPocket(p, kTol);
+  ASSERT_FALSE(ds.empty());
+  for (const PocketDefect& d : ds) {
+    EXPECT_GE(d.loop, 2);  // island 0 has no island before it to be reported against
+    EXPECT_NE(d.message.find("crosses island"), std::string::npos) << d.message;
+  }
+}
+
 TEST(CheckPocketTest, HundredThousandSegmentsPass) {
   Pocket p;
   p.boundary = PolygonCircle({0, 0}, 100.0, 100000);
@@ -590,8 +619,8 @@ TEST(BoundaryTest, NearestAgreesWithBruteForce) {
 }
 
 TEST(BoundaryTest, NearestAgreesWithBruteForceWithMixedScales) {
-  // One huge square around many tiny squares: bucket sizes fit the tiny
-  // ones, so queries far from them walk many empty rings.
+  // One huge square around many tiny squares: index pieces of very different
+  // sizes, queries near the tiny ones and far from everything.
   Pocket p;
   p.boundary = Rect(-500, -500, 500, 500);
   for (int i = 0; i < 400; ++i) {
