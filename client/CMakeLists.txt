@@ -27,3 +27,26 @@ target_link_libraries(pocketing_client_io
   PUBLIC pocketing_proto absl::status absl::statusor absl::strings absl::str_format
   PRIVATE LibXml2::LibXml2 Boost::headers)
 set_target_properties(pocketing_client_io PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# pocketing_client: the gRPC client of pocketd (deadlines, bounded retries,
+# decoded error details, health) over the generated stubs.
+find_package(gRPC CONFIG REQUIRED)
+add_library(pocketing_client STATIC
+  client_status.cc
+  pocketing_client.cc
+)
+target_include_directories(pocketing_client PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(pocketing_client PUBLIC pocketing_proto gRPC::grpc++ absl::strings)
+
+# pocketing_embedded: jobs in process through the server's job runner (the
+# code a pocketd worker runs; no gRPC server, no network).
+add_library(pocketing_embedded STATIC embedded_runner.cc)
+target_link_libraries(pocketing_embedded PUBLIC pocketing_client pocketing_runner)
+
+# pocketing_cli and pocket: the command-line client.
+add_library(pocketing_cli STATIC pocket_cli.cc)
+target_link_libraries(pocketing_cli PUBLIC pocketing_client pocketing_embedded pocketing_client_io
+  absl::strings absl::str_format)
+add_executable(pocket pocket_main.cc)
+target_link_libraries(pocket PRIVATE pocketing_cli)
+install(TARGETS pocket RUNTIME DESTINATION bin)

@@ -66,6 +66,15 @@ struct ImportedDrawing {
 std::vector<v1::GenerateToolpathRequest> RequestsForDrawing(
     const ImportedDrawing& drawing, const v1::GenerateToolpathRequest& settings, double tolerance);
 
+// ToolpathJobView is one job of a drawing for the writers: its request and
+// its stream in order (both owned by the caller and alive during the call).
+// A drawing with several pockets is several jobs, written into one picture
+// or one program.
+struct ToolpathJobView {
+  const v1::GenerateToolpathRequest* request = nullptr;
+  const std::vector<v1::GenerateToolpathResponse>* responses = nullptr;
+};
+
 }  // namespace pocketing::client
 
 #endif  // POCKETING_CLIENT_DRAWING_H_

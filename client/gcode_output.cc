@@ -194,7 +194,13 @@ bool ParseGcodeDialect(absl::string_view name, GcodeDialect* dialect) {
 absl::StatusOr<std::string> WriteGcode(const v1::GenerateToolpathRequest& request,
                                        const std::vector<v1::GenerateToolpathResponse>& responses,
                                        const GcodeOptions& options) {
+  return WriteGcodeJobs({ToolpathJobView{&request, &responses}}, options);
+}
+
+absl::StatusOr<std::string> WriteGcodeJobs(const std::vector<ToolpathJobView>& jobs,
+                                           const GcodeOptions& options) {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (jobs.empty()) return absl::InvalidArgumentError("no job to write");
   if (!positive(options.feed_rate)) return absl::InvalidArgumentError("feed rate must be > 0");
   if (!positive(options.plunge_rate)) return absl::InvalidArgumentError("plunge rate must be > 0");
   if (!positive(options.depth)) return absl::InvalidArgumentError("depth must be > 0");
@@ -210,12 +216,19 @@ absl::StatusOr<std::string> WriteGcode(const v1::GenerateToolpathRequest& reques
   if (options.decimals < 1 || options.decimals > 8) {
     return absl::InvalidArgumentError("decimals must be in 1..8");
   }
-  std::vector<const v1::OffsetLevel*> levels;
-  size_t contours = 0;
-  for (const v1::GenerateToolpathResponse& r : responses) {
-    if (!r.has_level()) continue;
-    levels.push_back(&r.level());
-    contours += r.level().contours_size();
+  // Each job's levels in stream order.
+  std::vector<std::vector<const v1::OffsetLevel*>> levels(jobs.size());
+  size_t level_count = 0, contours = 0;
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    if (jobs[j].request == nullptr || jobs[j].responses == nullptr) {
+      return absl::InvalidArgumentError("a job without request or responses");
+    }
+    for (const v1::GenerateToolpathResponse& r : *jobs[j].responses) {
+      if (!r.has_level()) continue;
+      levels[j].push_back(&r.level());
+      contours += r.level().contours_size();
+    }
+    level_count += levels[j].size();
   }
   int passes = 1;
   if (options.step_down > 0.0 && options.step_down < options.depth) {
@@ -225,28 +238,40 @@ absl::StatusOr<std::string> WriteGcode(const v1::GenerateToolpathRequest& reques
   ProgramWriter w(options);
   const bool linuxcnc = options.dialect == GcodeDialect::kLinuxCnc;
   const char* unit = LengthUnitName(options.unit);
+  const v1::GenerateToolpathRequest& first = *jobs[0].request;
+  auto label_of = [](const v1::GenerateToolpathRequest& r) {
+    return r.label().empty() ? std::string("toolpath") : r.label();
+  };
   if (linuxcnc) w.Line("%");
+  if (jobs.size() == 1) {
+    w.Line(Comment(absl::StrCat("pocketing: ", label_of(first))));
+  } else {
+    w.Line(Comment(absl::StrFormat("pocketing: %d pockets", jobs.size())));
+  }
+  w.Line(Comment(absl::StrFormat("tool radius %s %s, stepover %s %s", w.Number(first.tool_radius()),
+                                 unit, w.Number(first.stepover()), unit)));
   w.Line(
-      Comment(absl::StrCat("pocketing: ", request.label().empty() ? "toolpath" : request.label())));
-  w.Line(
-      Comment(absl::StrFormat("tool radius %s %s, stepover %s %s", w.Number(request.tool_radius()),
-                              unit, w.Number(request.stepover()), unit)));
-  w.Line(
-      Comment(absl::StrFormat("%d levels, %d contours, %d pass%s to depth %s", levels.size(),
+      Comment(absl::StrFormat("%d levels, %d contours, %d pass%s to depth %s", level_count,
                               contours, passes, passes == 1 ? "" : "es", w.Number(options.depth))));
   w.Line(options.unit == LengthUnit::kInch ? "G20" : "G21");
   w.Line(linuxcnc ? "G90 G17 G94 G40 G49 G91.1" : "G90 G17 G94");
   if (linuxcnc) w.Line(absl::StrCat("G64 P", w.Number(options.arc_tolerance)));
   w.RapidZ(options.safe_z);
   if (options.spindle_rpm > 0.0) w.Line(absl::StrCat("M3 S", w.Number(options.spindle_rpm)));
-  for (int pass = 1; pass <= passes; ++pass) {
-    const double z = options.depth * pass / passes;
-    if (passes > 1)
-      w.Line(Comment(absl::StrFormat("pass %d of %d, Z -%s", pass, passes, w.Number(z))));
-    for (const v1::OffsetLevel* level : levels) {
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    if (jobs.size() > 1) {
       w.Line(Comment(
-          absl::StrFormat("level %u, offset %s", level->index(), w.Number(level->offset()))));
-      for (const v1::Contour& c : level->contours()) w.Contour(c, z);
+          absl::StrFormat("pocket %d of %d: %s", j + 1, jobs.size(), label_of(*jobs[j].request))));
+    }
+    for (int pass = 1; pass <= passes; ++pass) {
+      const double z = options.depth * pass / passes;
+      if (passes > 1)
+        w.Line(Comment(absl::StrFormat("pass %d of %d, Z -%s", pass, passes, w.Number(z))));
+      for (const v1::OffsetLevel* level : levels[j]) {
+        w.Line(Comment(
+            absl::StrFormat("level %u, offset %s", level->index(), w.Number(level->offset()))));
+        for (const v1::Contour& c : level->contours()) w.Contour(c, z);
+      }
     }
   }
   if (options.spindle_rpm > 0.0) w.Line("M5");

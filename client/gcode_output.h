@@ -74,6 +74,14 @@ absl::StatusOr<std::string> WriteGcode(const v1::GenerateToolpathRequest& reques
                                        const std::vector<v1::GenerateToolpathResponse>& responses,
                                        const GcodeOptions& options);
 
+// WriteGcodeJobs returns one program for several jobs (the pockets of one
+// drawing): the header once, then each job in order (a comment naming its
+// label), all of its passes before the next job's, then the footer. With one
+// job it is WriteGcode's program. INVALID_ARGUMENT when `jobs` is empty or
+// an option is out of range.
+absl::StatusOr<std::string> WriteGcodeJobs(const std::vector<ToolpathJobView>& jobs,
+                                           const GcodeOptions& options);
+
 }  // namespace pocketing::client
 
 #endif  // POCKETING_CLIENT_GCODE_OUTPUT_H_

@@ -11,6 +11,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_split.h"
 #include "client/internal/curves.h"
 
 namespace pocketing::client {
@@ -138,6 +139,27 @@ void AppendLoop(const v1::Loop& loop, const View& view, std::string* d) {
   *d += "Z ";
 }
 
+// kWarningColumns is how many characters of a warning fit on one legend line
+// (11 px DejaVu Sans averages under 6.6 px a character; the panel is 300 px).
+constexpr size_t kWarningColumns = 44;
+
+// WrapText breaks text at spaces into lines of at most `columns` characters
+// (a longer word gets a line of its own).
+std::vector<std::string> WrapText(absl::string_view text, size_t columns) {
+  std::vector<std::string> lines;
+  std::string current;
+  for (absl::string_view word : absl::StrSplit(text, ' ', absl::SkipEmpty())) {
+    if (!current.empty() && current.size() + 1 + word.size() > columns) {
+      lines.push_back(std::move(current));
+      current.clear();
+    }
+    if (!current.empty()) current += ' ';
+    current.append(word.data(), word.size());
+  }
+  if (!current.empty()) lines.push_back(std::move(current));
+  return lines;
+}
+
 std::string SchemeLabel(v1::Scheme scheme) {
   std::string name = v1::Scheme_Name(scheme);
   if (absl::StartsWith(name, "SCHEME_")) name = name.substr(7);
@@ -149,47 +171,88 @@ std::string SchemeLabel(v1::Scheme scheme) {
 absl::StatusOr<std::string> RenderToolpathSvg(
     const v1::GenerateToolpathRequest& request,
     const std::vector<v1::GenerateToolpathResponse>& responses, const SvgPictureOptions& options) {
-  const v1::Pocket& pocket = request.pocket();
-  if (pocket.boundary().segments_size() == 0) {
-    return absl::InvalidArgumentError("the request's pocket has no boundary to draw");
+  return RenderToolpathsSvg({ToolpathJobView{&request, &responses}}, options);
+}
+
+absl::StatusOr<std::string> RenderToolpathsSvg(const std::vector<ToolpathJobView>& jobs,
+                                               const SvgPictureOptions& options) {
+  if (jobs.empty()) return absl::InvalidArgumentError("no job to draw");
+  for (const ToolpathJobView& job : jobs) {
+    if (job.request == nullptr || job.responses == nullptr) {
+      return absl::InvalidArgumentError("a job without request or responses");
+    }
+    if (job.request->pocket().boundary().segments_size() == 0) {
+      return absl::InvalidArgumentError("the request's pocket has no boundary to draw");
+    }
   }
   if (options.drawing_size_px < 16 || options.drawing_size_px > 20000) {
     return absl::InvalidArgumentError("drawing_size_px must be in [16, 20000]");
   }
-  std::vector<const v1::OffsetLevel*> levels;
-  const v1::JobAccepted* accepted = nullptr;
-  const v1::JobSummary* summary = nullptr;
-  for (const v1::GenerateToolpathResponse& r : responses) {
-    if (r.has_level()) levels.push_back(&r.level());
-    if (r.has_accepted()) accepted = &r.accepted();
-    if (r.has_summary()) summary = &r.summary();
+  const bool several = jobs.size() > 1;
+  const v1::GenerateToolpathRequest& request = *jobs[0].request;
+  // Per job: its levels, accepted and summary events.
+  struct JobEvents {
+    std::vector<const v1::OffsetLevel*> levels;
+    const v1::JobAccepted* accepted = nullptr;
+    const v1::JobSummary* summary = nullptr;
+  };
+  std::vector<JobEvents> events(jobs.size());
+  size_t level_count = 0;
+  int warning_count = 0, island_count = 0;
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    for (const v1::GenerateToolpathResponse& r : *jobs[j].responses) {
+      if (r.has_level()) events[j].levels.push_back(&r.level());
+      if (r.has_accepted()) events[j].accepted = &r.accepted();
+      if (r.has_summary()) events[j].summary = &r.summary();
+    }
+    level_count += events[j].levels.size();
+    if (events[j].summary) {
+      for (const std::string& w : events[j].summary->warnings()) {
+        warning_count += static_cast<int>(WrapText(w, kWarningColumns).size());
+      }
+    }
+    island_count += jobs[j].request->pocket().islands_size();
   }
 
   // The box: a coarse pass sizes the tolerance of a fine one.
   View view;
-  Box coarse = internal::PolygonBox(internal::FlattenLoop(pocket.boundary(), 1e300));
+  Box coarse;
+  for (const ToolpathJobView& job : jobs) {
+    coarse.Extend(
+        internal::PolygonBox(internal::FlattenLoop(job.request->pocket().boundary(), 1e300)));
+  }
   const double extent = std::max(coarse.width(), coarse.height());
   const double fine = extent > 0.0 ? 1e-4 * extent : 1e-6;
-  view.box = internal::PolygonBox(internal::FlattenLoop(pocket.boundary(), fine));
-  for (const v1::OffsetLevel* level : levels) {
-    for (const v1::Contour& c : level->contours()) {
-      for (const v1::Point& p : c.points()) view.box.Extend(ToVec2(p));
+  for (const ToolpathJobView& job : jobs) {
+    view.box.Extend(
+        internal::PolygonBox(internal::FlattenLoop(job.request->pocket().boundary(), fine)));
+  }
+  for (const JobEvents& e : events) {
+    for (const v1::OffsetLevel* level : e.levels) {
+      for (const v1::Contour& c : level->contours()) {
+        for (const v1::Point& p : c.points()) view.box.Extend(ToVec2(p));
+      }
     }
   }
   const double size = std::max(view.box.width(), view.box.height());
   view.scale = size > 0.0 ? options.drawing_size_px / size : 1.0;
   const double draw_w = view.box.width() * view.scale + 2 * kMarginPx;
   const double draw_h = view.box.height() * view.scale + 2 * kMarginPx;
+  const int grid_lines = several ? static_cast<int>(std::min<size_t>(jobs.size(), 4)) : 0;
   const double legend_w = options.legend ? kLegendWidthPx : 0.0;
-  const double legend_h = 330.0 + 18.0 * (summary ? summary->warnings_size() : 0);
+  const double legend_h = 330.0 + 18.0 * warning_count + (several ? 20.0 * (grid_lines + 1) : 0.0);
   const double width = draw_w + legend_w;
   const double height = std::max(draw_h, options.legend ? legend_h : 0.0);
 
   double min_offset = 0.0, max_offset = 0.0;
-  for (size_t i = 0; i < levels.size(); ++i) {
-    const double o = levels[i]->offset();
-    min_offset = i == 0 ? o : std::min(min_offset, o);
-    max_offset = i == 0 ? o : std::max(max_offset, o);
+  bool first_level = true;
+  for (const JobEvents& e : events) {
+    for (const v1::OffsetLevel* level : e.levels) {
+      const double o = level->offset();
+      min_offset = first_level ? o : std::min(min_offset, o);
+      max_offset = first_level ? o : std::max(max_offset, o);
+      first_level = false;
+    }
   }
   auto ramp = [&](double offset) {
     return Viridis(max_offset > min_offset ? (offset - min_offset) / (max_offset - min_offset)
@@ -215,11 +278,14 @@ absl::StatusOr<std::string> RenderToolpathSvg(
   absl::StrAppendFormat(&svg, "<rect width=\"%.0f\" height=\"%.0f\" fill=\"#ffffff\"/>\n",
                         std::ceil(width), std::ceil(height));
 
-  // The pocket: the region is filled, islands cut out (even-odd), outlines
-  // dark.
+  // The pockets: the region is filled, islands cut out (even-odd, which is
+  // also right for a pocket inside another's island), outlines dark.
   std::string d;
-  AppendLoop(pocket.boundary(), view, &d);
-  for (const v1::Loop& island : pocket.islands()) AppendLoop(island, view, &d);
+  for (const ToolpathJobView& job : jobs) {
+    const v1::Pocket& pocket = job.request->pocket();
+    AppendLoop(pocket.boundary(), view, &d);
+    for (const v1::Loop& island : pocket.islands()) AppendLoop(island, view, &d);
+  }
   absl::StrAppend(&svg,
                   "<path id=\"pocket\" fill=\"#dde6f0\" fill-rule=\"evenodd\" stroke=\"#1f2d3d\" "
                   "stroke-width=\"1.5\" d=\"",
@@ -228,18 +294,23 @@ absl::StatusOr<std::string> RenderToolpathSvg(
   // The levels, one path each.
   const double stroke = std::clamp(1.6 * options.drawing_size_px / 800.0, 0.5, 4.0);
   svg += "<g id=\"levels\" fill=\"none\" stroke-linejoin=\"round\">\n";
-  for (const v1::OffsetLevel* level : levels) {
-    std::string path;
-    for (const v1::Contour& c : level->contours()) {
-      for (int i = 0; i < c.points_size(); ++i) {
-        AppendPoint(i == 0 ? "M" : "L", view.Map(ToVec2(c.points(i))), &path);
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    for (const v1::OffsetLevel* level : events[j].levels) {
+      std::string path;
+      for (const v1::Contour& c : level->contours()) {
+        for (int i = 0; i < c.points_size(); ++i) {
+          AppendPoint(i == 0 ? "M" : "L", view.Map(ToVec2(c.points(i))), &path);
+        }
+        if (c.points_size() > 0) path += "Z ";
       }
-      if (c.points_size() > 0) path += "Z ";
+      const std::string pocket_attribute =
+          several ? absl::StrFormat(" data-pocket=\"%d\"", j + 1) : std::string();
+      absl::StrAppendFormat(&svg,
+                            "<path class=\"level\"%s data-index=\"%d\" data-offset=\"%.9g\" "
+                            "stroke=\"%s\" stroke-width=\"%.2f\" d=\"%s\"/>\n",
+                            pocket_attribute, level->index(), level->offset(),
+                            ramp(level->offset()), stroke, path);
     }
-    absl::StrAppendFormat(&svg,
-                          "<path class=\"level\" data-index=\"%d\" data-offset=\"%.9g\" "
-                          "stroke=\"%s\" stroke-width=\"%.2f\" d=\"%s\"/>\n",
-                          level->index(), level->offset(), ramp(level->offset()), stroke, path);
   }
   svg += "</g>\n";
 
@@ -259,16 +330,33 @@ absl::StatusOr<std::string> RenderToolpathSvg(
     y += 6.0;
     line(absl::StrFormat("tool radius R = %g %s", request.tool_radius(), unit));
     line(absl::StrFormat("stepover S = %g %s", request.stepover(), unit));
-    if (levels.empty()) {
+    if (several) line(absl::StrFormat("pockets: %d", jobs.size()));
+    if (level_count == 0) {
       line("levels: none");
     } else {
-      line(absl::StrFormat("levels: %d (offsets %g to %g %s)", levels.size(), min_offset,
-                           max_offset, unit));
+      line(absl::StrFormat("levels: %d (offsets %g to %g %s)", level_count, min_offset, max_offset,
+                           unit));
     }
+    const v1::JobAccepted* accepted = events[0].accepted;
     if (accepted) {
       line(absl::StrCat("scheme: ", SchemeLabel(accepted->scheme())));
-      line(absl::StrFormat("grid: %u x %u nodes, h = %g %s", accepted->grid_width(),
-                           accepted->grid_height(), accepted->grid_resolution(), unit));
+      if (!several) {
+        line(absl::StrFormat("grid: %u x %u nodes, h = %g %s", accepted->grid_width(),
+                             accepted->grid_height(), accepted->grid_resolution(), unit));
+      } else {
+        line("grids:");
+        for (int j = 0; j < grid_lines; ++j) {
+          const v1::JobAccepted* a = events[j].accepted;
+          if (j == 3 && jobs.size() > 4) {
+            line(absl::StrFormat("  ... and %d more", jobs.size() - 3));
+          } else if (a) {
+            line(absl::StrFormat("  #%d: %u x %u nodes, h = %g %s", j + 1, a->grid_width(),
+                                 a->grid_height(), a->grid_resolution(), unit));
+          } else {
+            line(absl::StrFormat("  #%d: not run", j + 1));
+          }
+        }
+      }
     } else {
       line(absl::StrCat("scheme: ",
                         request.scheme() == v1::SCHEME_UNSPECIFIED ? std::string("server default")
@@ -278,12 +366,20 @@ absl::StatusOr<std::string> RenderToolpathSvg(
                ? absl::StrFormat("grid: h = %g %s (requested)", request.grid_resolution(), unit)
                : std::string("grid: server's choice"));
     }
-    line(absl::StrFormat("islands: %d", pocket.islands_size()));
-    if (summary) {
-      line(absl::StrFormat("time: %.3f s (march %.3f s)", summary->total_seconds(),
-                           summary->march_seconds()));
-      if (summary->max_distance() > 0.0) {
-        line(absl::StrFormat("max distance: %g %s", summary->max_distance(), unit));
+    line(absl::StrFormat("islands: %d", island_count));
+    double total_seconds = 0.0, march_seconds = 0.0, max_distance = 0.0;
+    bool any_summary = false;
+    for (const JobEvents& e : events) {
+      if (!e.summary) continue;
+      any_summary = true;
+      total_seconds += e.summary->total_seconds();
+      march_seconds += e.summary->march_seconds();
+      max_distance = std::max(max_distance, e.summary->max_distance());
+    }
+    if (any_summary) {
+      line(absl::StrFormat("time: %.3f s (march %.3f s)", total_seconds, march_seconds));
+      if (max_distance > 0.0) {
+        line(absl::StrFormat("max distance: %g %s", max_distance, unit));
       }
     }
     // The colour bar.
@@ -308,14 +404,23 @@ absl::StatusOr<std::string> RenderToolpathSvg(
                           x + 28.0, y + 16.0);
     y += 14.0;
     int unresolved = 0;
-    for (const v1::OffsetLevel* level : levels) unresolved += level->topology_unresolved() ? 1 : 0;
+    for (const JobEvents& e : events) {
+      for (const v1::OffsetLevel* level : e.levels)
+        unresolved += level->topology_unresolved() ? 1 : 0;
+    }
     if (unresolved > 0) {
       line(absl::StrFormat("%d level(s) with unresolved topology", unresolved),
            " fill=\"#b00020\"");
     }
-    if (summary) {
-      for (const std::string& w : summary->warnings())
-        line(w, " fill=\"#b00020\" font-size=\"11\"");
+    for (const JobEvents& e : events) {
+      if (!e.summary) continue;
+      for (const std::string& w : e.summary->warnings()) {
+        const std::vector<std::string> lines = WrapText(w, kWarningColumns);
+        for (size_t i = 0; i < lines.size(); ++i) {
+          if (i > 0) y -= 5.0;  // continuation lines sit closer
+          line(lines[i], " fill=\"#b00020\" font-size=\"11\"");
+        }
+      }
     }
     svg += "</g>\n";
   }

@@ -4,9 +4,9 @@
 // even-odd rule), every level's contours stroked in a colour ramp by offset
 // (viridis: dark purple for the first level at R, yellow for the deepest),
 // and a legend (tool radius, stepover, levels, scheme, grid, timings,
-// warnings). The picture is in pixels with y up as in the drawing; it is
-// plain SVG 1.1 (no scripts, no external references), so browsers and
-// rsvg-convert show it the same.
+// warnings, wrapped to the panel). The picture is in pixels with y up as in
+// the drawing; it is plain SVG 1.1 (no scripts, no external references), so
+// browsers and rsvg-convert show it the same.
 
 #ifndef POCKETING_CLIENT_SVG_OUTPUT_H_
 #define POCKETING_CLIENT_SVG_OUTPUT_H_
@@ -42,6 +42,16 @@ struct SvgPictureOptions {
 absl::StatusOr<std::string> RenderToolpathSvg(
     const v1::GenerateToolpathRequest& request,
     const std::vector<v1::GenerateToolpathResponse>& responses, const SvgPictureOptions& options);
+
+// RenderToolpathsSvg returns one picture of several jobs (the pockets of one
+// drawing): every pocket filled, every job's levels in one colour ramp over
+// all offsets; the legend gives the first job's tool radius and stepover,
+// the pocket count, the levels of all jobs, each job's grid (up to four
+// lines) and the summed time. With one job it is RenderToolpathSvg's
+// picture. INVALID_ARGUMENT when `jobs` is empty, a job's pocket has no
+// boundary, or drawing_size_px is not in [16, 20000].
+absl::StatusOr<std::string> RenderToolpathsSvg(const std::vector<ToolpathJobView>& jobs,
+                                               const SvgPictureOptions& options);
 
 }  // namespace pocketing::client
 

@@ -1,4 +1,6 @@
-# Client unit tests: every reader and writer of pocketing_client_io.
+# Client unit tests: every reader and writer of pocketing_client_io, the
+# client library (against a scripted in-process service on 127.0.0.1:0) and
+# the pocket command line.
 find_library(POCKETING_DIME_LIBRARY dime)
 find_path(POCKETING_DIME_INCLUDE dime/Model.h)
 
@@ -24,6 +26,10 @@ pocketing_client_test(svg_output_test)
 pocketing_client_test(gcode_output_test)
 pocketing_client_test(jsonl_output_test)
 pocketing_client_test(examples_test)
+pocketing_client_test(pocket_cli_test)
+target_link_libraries(pocket_cli_test PRIVATE pocketing_cli)
+pocketing_client_test(pocketing_client_test)
+target_link_libraries(pocketing_client_test PRIVATE pocketing_embedded)
 
 # libdime (BSD) is used only here, as an independent reader to cross-check
 # our DXF reader on the bundled example (see client/dxf_input.h for why the

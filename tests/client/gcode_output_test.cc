@@ -289,5 +289,37 @@ TEST(GcodeReaderTest, RejectsWhatItDoesNotKnow) {
   EXPECT_EQ(p->moves[2].center, (Vec2{5, 5}));
 }
 
+TEST(GcodeOutputTest, SeveralJobsAreOneProgramJobAfterJob) {
+  const v1::GenerateToolpathRequest first = testing::Fig10Request();
+  v1::GenerateToolpathRequest second = testing::Fig10Request();
+  second.set_label("second");
+  const auto a = testing::Fig10Responses(2), b = testing::Fig10Responses(3);
+  GcodeOptions options;
+  options.depth = 2;
+  options.step_down = 1;  // two passes per job
+  absl::StatusOr<std::string> text = WriteGcodeJobs({{&first, &a}, {&second, &b}}, options);
+  ASSERT_TRUE(text.ok()) << text.status();
+  EXPECT_THAT(*text, HasSubstr("(pocketing: 2 pockets)"));
+  EXPECT_THAT(*text, HasSubstr("(pocket 2 of 2: second)"));
+  EXPECT_EQ(std::count(text->begin(), text->end(), '%'), 0);
+  absl::StatusOr<GcodeProgram> program = ParseGcode(*text);
+  ASSERT_TRUE(program.ok()) << program.status();
+  const std::vector<CuttingPath> paths = CuttingPaths(*program, 1e-3);
+  const size_t na = AllContours(a).size(), nb = AllContours(b).size();
+  ASSERT_EQ(paths.size(), 2 * na + 2 * nb);
+  // Job 1's two passes, then job 2's: depths -1, -2 per job.
+  for (size_t i = 0; i < paths.size(); ++i) {
+    const bool in_first = i < 2 * na;
+    const size_t k = in_first ? i : i - 2 * na;
+    const size_t per_pass = in_first ? na : nb;
+    EXPECT_EQ(paths[i].z, k < per_pass ? -1.0 : -2.0) << i;
+  }
+  EXPECT_EQ(program->spindle_starts, 0);
+  EXPECT_TRUE(program->saw_end);
+  // One job through WriteGcodeJobs is WriteGcode.
+  EXPECT_EQ(*WriteGcodeJobs({{&first, &a}}, options), *WriteGcode(first, a, options));
+  EXPECT_EQ(WriteGcodeJobs({}, options).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
 }  // namespace
 }  // namespace pocketing::client

@@ -119,5 +119,74 @@ TEST(SvgOutputTest, EmptyPocketIsAnError) {
             absl::StatusCode::kInvalidArgument);
 }
 
+TEST(SvgOutputTest, SeveralJobsAreOnePicture) {
+  const v1::GenerateToolpathRequest first = testing::Fig10Request();
+  // The second pocket: the same one moved 600 to the right.
+  v1::GenerateToolpathRequest second = testing::Fig10Request();
+  second.set_label("second");
+  auto b = testing::Fig10Responses(2);
+  auto shift = [](v1::Loop* loop) {
+    for (v1::Segment& s : *loop->mutable_segments()) {
+      s.mutable_line()->mutable_start()->set_x(s.line().start().x() + 600);
+      s.mutable_line()->mutable_end()->set_x(s.line().end().x() + 600);
+    }
+  };
+  shift(second.mutable_pocket()->mutable_boundary());
+  for (v1::Loop& island : *second.mutable_pocket()->mutable_islands()) shift(&island);
+  for (auto& r : b) {
+    if (!r.has_level()) continue;
+    for (v1::Contour& c : *r.mutable_level()->mutable_contours()) {
+      c.clear_segments();
+      for (v1::Point& p : *c.mutable_points()) p.set_x(p.x() + 600);
+    }
+  }
+  const auto a = testing::Fig10Responses(3);
+  absl::StatusOr<std::string> svg = RenderToolpathsSvg({{&first, &a}, {&second, &b}}, {});
+  ASSERT_TRUE(svg.ok()) << svg.status();
+  EXPECT_EQ(Count(*svg, "class=\"level\""), 3 + 2);
+  EXPECT_EQ(Count(*svg, "data-pocket=\"1\""), 3);
+  EXPECT_EQ(Count(*svg, "data-pocket=\"2\""), 2);
+  EXPECT_THAT(*svg, HasSubstr(">pockets: 2</text>"));
+  EXPECT_THAT(*svg, HasSubstr(">levels: 5 (offsets 11 to 55 mm)</text>"));
+  EXPECT_THAT(*svg, HasSubstr(">islands: 4</text>"));
+  EXPECT_THAT(*svg, HasSubstr(">  #2: 501 x 501 nodes, h = 1 mm</text>"));
+  // Both pockets in one even-odd path: 2 boundaries + 4 islands; the
+  // drawing spans 1100 x 500 units at 800 px for the longer side.
+  std::smatch m;
+  const std::regex pocket("<path id=\"pocket\"[^>]* d=\"([^\"]*)\"");
+  ASSERT_TRUE(std::regex_search(*svg, m, pocket));
+  EXPECT_EQ(Count(m[1].str(), "M"), 6);
+  EXPECT_THAT(*svg, HasSubstr("width=\"1148\""));  // 800 + 2 * 24 margin + 300 legend
+  // One job through RenderToolpathsSvg is RenderToolpathSvg.
+  EXPECT_EQ(*RenderToolpathsSvg({{&first, &a}}, {}), *RenderToolpathSvg(first, a, {}));
+  EXPECT_EQ(RenderToolpathsSvg({}, {}).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST(SvgOutputTest, LongWarningsAreWrappedToTheLegendPanel) {
+  const std::string warning =
+      "exact projection: 4 transitions between offset pieces were joined by straight chords "
+      "(0 grid vertices had no exact projection)";
+  auto responses = testing::Fig10Responses(2);
+  ASSERT_TRUE(responses.back().has_summary());
+  responses.back().mutable_summary()->add_warnings(warning);
+  absl::StatusOr<std::string> svg =
+      RenderToolpathSvg(testing::Fig10Request(), responses, SvgPictureOptions{});
+  ASSERT_TRUE(svg.ok()) << svg.status();
+  // The warning's lines: red 11 px text, in order, each at most 44
+  // characters, together the whole warning.
+  const std::regex red("<text [^>]*fill=\"#b00020\" font-size=\"11\">([^<]*)</text>");
+  std::string joined;
+  int lines = 0;
+  for (auto it = std::sregex_iterator(svg->begin(), svg->end(), red); it != std::sregex_iterator();
+       ++it) {
+    const std::string text = (*it)[1].str();
+    EXPECT_LE(text.size(), 44u) << text;
+    joined += (joined.empty() ? "" : " ") + text;
+    ++lines;
+  }
+  EXPECT_EQ(lines, 3);
+  EXPECT_EQ(joined, warning);
+}
+
 }  // namespace
 }  // namespace pocketing::client

@@ -1,0 +1,846 @@
+// Copyright 2026 The pocketing Authors. Licensed under the Apache License 2.0.
+
+#include "client/pocket_cli.h"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <utility>
+
+#include "absl/status/status.h"
+#include "absl/strings/ascii.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "client/dxf_input.h"
+#include "client/embedded_runner.h"
+#include "client/json_input.h"
+#include "client/jsonl_output.h"
+#include "client/pocketing_client.h"
+#include "client/svg_input.h"
+#include "client/svg_output.h"
+#include "google/protobuf/util/json_util.h"
+#include "server/job_runner.h"
+
+namespace pocketing::client {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Command bits: which commands a flag belongs to.
+constexpr int kGen = 1, kInfo = 2, kHealth = 4;
+
+absl::Status Bad(absl::string_view flag, absl::string_view value, absl::string_view want) {
+  return absl::InvalidArgumentError(
+      absl::StrCat("--", flag, "=", value, ": expected ", want, " (see pocket --help)"));
+}
+
+absl::Status ParseDouble(absl::string_view flag, absl::string_view value, double min, double max,
+                         double* out) {
+  double v = 0.0;
+  if (!absl::SimpleAtod(value, &v) || !std::isfinite(v) || v < min || v > max) {
+    return Bad(flag, value, absl::StrFormat("a number in [%g, %g]", min, max));
+  }
+  *out = v;
+  return absl::OkStatus();
+}
+
+// A number the server validates: any finite value is passed on, so that the
+// server's field violation (the one rule for every client) reports it.
+absl::Status ParseFinite(absl::string_view flag, absl::string_view value,
+                         std::optional<double>* out) {
+  double v = 0.0;
+  if (!absl::SimpleAtod(value, &v) || !std::isfinite(v)) return Bad(flag, value, "a number");
+  *out = v;
+  return absl::OkStatus();
+}
+
+absl::Status ParseInt(absl::string_view flag, absl::string_view value, int64_t min, int64_t max,
+                      int64_t* out) {
+  int64_t v = 0;
+  if (!absl::SimpleAtoi(value, &v) || v < min || v > max) {
+    return Bad(flag, value, absl::StrCat("an integer in [", min, ", ", max, "]"));
+  }
+  *out = v;
+  return absl::OkStatus();
+}
+
+// Flag is one command-line flag.
+struct Flag {
+  const char* name;
+  const char* value_name;  // nullptr: a switch without value
+  int commands;
+  const char* section;
+  std::string help;
+  std::function<absl::Status(absl::string_view, PocketInvocation*)> set;
+};
+
+std::vector<Flag> Flags() {
+  const PocketInvocation d;
+  const GcodeOptions g;
+  std::vector<Flag> f;
+  auto add = [&f](const char* name, const char* value_name, int commands, const char* section,
+                  std::string help,
+                  std::function<absl::Status(absl::string_view, PocketInvocation*)> set) {
+    f.push_back({name, value_name, commands, section, std::move(help), std::move(set)});
+  };
+  // Files and where the job runs.
+  add("input", "FILE", kGen, "files",
+      "the pocket: .json (a GenerateToolpathRequest in the proto3 JSON mapping), .dxf (ASCII "
+      "DXF) or .svg, chosen by the extension. Required",
+      [](absl::string_view v, PocketInvocation* p) {
+        p->input = std::string(v);
+        return absl::OkStatus();
+      });
+  add("output", "FILE.jsonl", kGen, "files",
+      "write every streamed event as one JSON object per line ('-': standard output). Default: "
+      "standard output when neither --svg nor --gcode is given, otherwise none",
+      [](absl::string_view v, PocketInvocation* p) {
+        p->output_jsonl = std::string(v);
+        return absl::OkStatus();
+      });
+  add("svg", "FILE.svg", kGen, "files",
+      "write a picture: the pocket, every level's contours coloured by offset, a legend",
+      [](absl::string_view v, PocketInvocation* p) {
+        p->svg = std::string(v);
+        return absl::OkStatus();
+      });
+  add("gcode", "FILE.nc", kGen, "files", "write a milling program (see the G-code flags)",
+      [](absl::string_view v, PocketInvocation* p) {
+        p->gcode = std::string(v);
+        return absl::OkStatus();
+      });
+  add("server", "HOST:PORT", kGen | kInfo | kHealth, "files",
+      "the pocketd to call. generate without it runs the job in this process (embedded mode: "
+      "the job runner a pocketd worker runs, no network). Required for info and health",
+      [](absl::string_view v, PocketInvocation* p) {
+        if (v.empty() || v.find(':') == absl::string_view::npos) {
+          return Bad("server", v, "HOST:PORT");
+        }
+        p->server = std::string(v);
+        return absl::OkStatus();
+      });
+  // The job.
+  add("tool-radius", "R", kGen, "job",
+      "tool radius R (> 0): the first level is at offset R. Overrides the input; required for "
+      ".dxf and .svg",
+      [](absl::string_view v, PocketInvocation* p) {
+        return ParseFinite("tool-radius", v, &p->tool_radius);
+      });
+  add("stepover", "S", kGen, "job",
+      "stepover S (0 < S <= 2R): level k is at offset R + k*S. Overrides the input; required for "
+      ".dxf and .svg",
+      [](absl::string_view v, PocketInvocation* p) {
+        return ParseFinite("stepover", v, &p->stepover);
+      });
+  add("grid", "H", kGen, "job",
+      "grid resolution h (node spacing); 0: the server chooses. Overrides the input. Default 0 "
+      "for drawings",
+      [](absl::string_view v, PocketInvocation* p) {
+        return ParseFinite("grid", v, &p->grid_resolution);
+      });
+  add("scheme", "axis|multi_stencil|exact", kGen, "job",
+      "how the distance field is solved. Overrides the input. Default for drawings: the "
+      "server's default (exact)",
+      [](absl::string_view v, PocketInvocation* p) {
+        const std::string name = absl::AsciiStrToLower(v);
+        if (name == "axis") {
+          p->scheme = v1::SCHEME_AXIS;
+        } else if (name == "multi_stencil" || name == "multi-stencil") {
+          p->scheme = v1::SCHEME_MULTI_STENCIL;
+        } else if (name == "exact") {
+          p->scheme = v1::SCHEME_EXACT;
+        } else {
+          return Bad("scheme", v, "axis, multi_stencil or exact");
+        }
+        return absl::OkStatus();
+      });
+  add("tolerance", "T", kGen, "job",
+      "loop closure and chord tolerance, in the input's unit; drawings' curve ends are joined "
+      "within it. Overrides the input. Default 0.001",
+      [](absl::string_view v, PocketInvocation* p) {
+        return ParseFinite("tolerance", v, &p->tolerance);
+      });
+  add("max-levels", "N", kGen, "job", "at most N levels; 0: all. Overrides the input",
+      [](absl::string_view v, PocketInvocation* p) {
+        int64_t n = 0;
+        absl::Status s = ParseInt("max-levels", v, 0, std::numeric_limits<uint32_t>::max(), &n);
+        if (s.ok()) p->max_levels = static_cast<uint32_t>(n);
+        return s;
+      });
+  add("sample-ratio", "RES", kGen, "job",
+      "the paper's boundary sampling ratio res in (0, 1]; 0: 1. Overrides the input",
+      [](absl::string_view v, PocketInvocation* p) {
+        return ParseFinite("sample-ratio", v, &p->boundary_sample_ratio);
+      });
+  add("label", "TEXT", kGen, "job",
+      "the job's label (in the server's log, the summary, the picture's title). Overrides the "
+      "input. Default for drawings: the file name without extension, with #k per pocket",
+      [](absl::string_view v, PocketInvocation* p) {
+        p->label = std::string(v);
+        return absl::OkStatus();
+      });
+  // Drawings.
+  add("keep-inches", nullptr, kGen, "drawing",
+      "keep a DXF drawn in inches ($INSUNITS 1) in inches (G20) instead of converting it to mm",
+      [](absl::string_view, PocketInvocation* p) {
+        p->keep_inches = true;
+        return absl::OkStatus();
+      });
+  add("layer", "NAME", kGen, "drawing", "DXF: read only entities on this layer (repeatable)",
+      [](absl::string_view v, PocketInvocation* p) {
+        p->layers.emplace_back(v);
+        return absl::OkStatus();
+      });
+  add("unit", "mm|in", kGen, "drawing",
+      "JSON: the unit of the request's lengths (G21 or G20, the legend). Default mm",
+      [](absl::string_view v, PocketInvocation* p) {
+        if (v == "mm") {
+          p->json_unit = LengthUnit::kMillimetre;
+        } else if (v == "in") {
+          p->json_unit = LengthUnit::kInch;
+        } else {
+          return Bad("unit", v, "mm or in");
+        }
+        return absl::OkStatus();
+      });
+  // G-code.
+  add("dialect", "grbl|linuxcnc", kGen, "gcode",
+      "the controller: header and arc form (G2/G3 with I J relative). Default grbl",
+      [](absl::string_view v, PocketInvocation* p) {
+        if (!ParseGcodeDialect(v, &p->gcode_options.dialect)) {
+          return Bad("dialect", v, "grbl or linuxcnc");
+        }
+        return absl::OkStatus();
+      });
+  add("feed", "F", kGen, "gcode",
+      absl::StrFormat("cutting feed, input unit per minute. Default %g", g.feed_rate),
+      [](absl::string_view v, PocketInvocation* p) {
+        return ParseDouble("feed", v, 1e-9, 1e9, &p->gcode_options.feed_rate);
+      });
+  add("plunge-feed", "F", kGen, "gcode",
+      absl::StrFormat("feed of the plunge into the material. Default %g", g.plunge_rate),
+      [](absl::string_view v, PocketInvocation* p) {
+        return ParseDouble("plunge-feed", v, 1e-9, 1e9, &p->gcode_options.plunge_rate);
+      });
+  add("depth", "D", kGen, "gcode",
+      absl::StrFormat("pocket depth below Z 0 (the stock top). Default %g", g.depth),
+      [](absl::string_view v, PocketInvocation* p) {
+        return ParseDouble("depth", v, 1e-9, 1e9, &p->gcode_options.depth);
+      });
+  add("step-down", "D", kGen, "gcode",
+      "most depth cut per pass; 0: one pass at full depth. Default 0",
+      [](absl::string_view v, PocketInvocation* p) {
+        return ParseDouble("step-down", v, 0.0, 1e9, &p->gcode_options.step_down);
+      });
+  add("safe-z", "Z", kGen, "gcode", absl::StrFormat("height of rapid moves. Default %g", g.safe_z),
+      [](absl::string_view v, PocketInvocation* p) {
+        return ParseDouble("safe-z", v, 1e-9, 1e9, &p->gcode_options.safe_z);
+      });
+  add("spindle", "RPM", kGen, "gcode",
+      "spindle speed (M3 S<rpm> ... M5); 0: no spindle words. "
+      "Default 0",
+      [](absl::string_view v, PocketInvocation* p) {
+        return ParseDouble("spindle", v, 0.0, 1e7, &p->gcode_options.spindle_rpm);
+      });
+  add("decimals", "N", kGen, "gcode",
+      absl::StrFormat("decimals of coordinates, 1..8. Default %d", g.decimals),
+      [](absl::string_view v, PocketInvocation* p) {
+        int64_t n = 0;
+        absl::Status s = ParseInt("decimals", v, 1, 8, &n);
+        if (s.ok()) p->gcode_options.decimals = static_cast<int>(n);
+        return s;
+      });
+  add("no-arcs", nullptr, kGen, "gcode", "write arcs as G1 chords instead of G2/G3",
+      [](absl::string_view, PocketInvocation* p) {
+        p->gcode_options.use_arcs = false;
+        return absl::OkStatus();
+      });
+  add("arc-tolerance", "T", kGen, "gcode",
+      absl::StrFormat("chord error of flattened curves and LinuxCNC's G64 P. Default %g",
+                      g.arc_tolerance),
+      [](absl::string_view v, PocketInvocation* p) {
+        return ParseDouble("arc-tolerance", v, 1e-9, 1e9, &p->gcode_options.arc_tolerance);
+      });
+  // Picture.
+  add("svg-size", "PX", kGen, "picture",
+      absl::StrFormat("length in pixels of the drawing's longer side, 16..20000. Default %d",
+                      d.svg_size_px),
+      [](absl::string_view v, PocketInvocation* p) {
+        int64_t n = 0;
+        absl::Status s = ParseInt("svg-size", v, 16, 20000, &n);
+        if (s.ok()) p->svg_size_px = static_cast<int>(n);
+        return s;
+      });
+  // Connection and limits.
+  add("deadline", "SECONDS", kGen, "connection",
+      absl::StrFormat("with --server: deadline of each job's whole stream; 0: none. Default %g",
+                      d.deadline_seconds),
+      [](absl::string_view v, PocketInvocation* p) {
+        return ParseDouble("deadline", v, 0.0, 1e7, &p->deadline_seconds);
+      });
+  add("retries", "N", kGen | kInfo, "connection",
+      absl::StrFormat("with --server: retries of a call that ends UNAVAILABLE or "
+                      "RESOURCE_EXHAUSTED before any event (backoff from 0.1 s, doubling, at most "
+                      "2 s). Default %d",
+                      d.retries),
+      [](absl::string_view v, PocketInvocation* p) {
+        int64_t n = 0;
+        absl::Status s = ParseInt("retries", v, 0, 100, &n);
+        if (s.ok()) p->retries = static_cast<int>(n);
+        return s;
+      });
+  add("retry-time", "SECONDS", kGen | kInfo, "connection",
+      absl::StrFormat("with --server: no retry starts later than this after the first call. "
+                      "Default %g",
+                      d.retry_seconds),
+      [](absl::string_view v, PocketInvocation* p) {
+        return ParseDouble("retry-time", v, 0.0, 1e6, &p->retry_seconds);
+      });
+  add("max-grid-nodes", "N", kGen, "connection",
+      absl::StrFormat("embedded mode: the largest grid a job may use (pocketd's "
+                      "--max-grid-nodes; the same default, %d, so grid 0 chooses the same grid)",
+                      server::kDefaultMaxGridNodes),
+      [](absl::string_view v, PocketInvocation* p) {
+        int64_t n = 0;
+        absl::Status s = ParseInt("max-grid-nodes", v, 16, int64_t{1} << 40, &n);
+        if (s.ok()) p->max_grid_nodes = static_cast<uint64_t>(n);
+        return s;
+      });
+  add("timeout", "SECONDS", kInfo | kHealth, "info",
+      absl::StrFormat("how long to wait for the server's answer (health: including the "
+                      "connection). Default %g",
+                      d.timeout_seconds),
+      [](absl::string_view v, PocketInvocation* p) {
+        return ParseDouble("timeout", v, 0.001, 86400.0, &p->timeout_seconds);
+      });
+  add("service", "NAME", kHealth, "info",
+      "health: the service to ask about, e.g. pocketing.v1.PocketingService. Default \"\" (the "
+      "whole server)",
+      [](absl::string_view v, PocketInvocation* p) {
+        p->health_service = std::string(v);
+        return absl::OkStatus();
+      });
+  add("json", nullptr, kInfo, "info", "info: print the GetServerInfoResponse as JSON",
+      [](absl::string_view, PocketInvocation* p) {
+        p->json = true;
+        return absl::OkStatus();
+      });
+  return f;
+}
+
+const char* CommandName(PocketCommand c) {
+  switch (c) {
+    case PocketCommand::kGenerate:
+      return "generate";
+    case PocketCommand::kInfo:
+      return "info";
+    case PocketCommand::kHealth:
+      return "health";
+    case PocketCommand::kHelp:
+      break;
+  }
+  return "help";
+}
+
+int CommandBit(PocketCommand c) {
+  switch (c) {
+    case PocketCommand::kGenerate:
+      return kGen;
+    case PocketCommand::kInfo:
+      return kInfo;
+    case PocketCommand::kHealth:
+      return kHealth;
+    case PocketCommand::kHelp:
+      break;
+  }
+  return 0;
+}
+
+std::chrono::milliseconds Millis(double seconds) {
+  return std::chrono::milliseconds(static_cast<int64_t>(std::llround(seconds * 1000.0)));
+}
+
+ClientOptions ClientOptionsFor(const PocketInvocation& p) {
+  ClientOptions options;
+  options.generate_deadline = Millis(p.deadline_seconds);
+  options.unary_deadline = Millis(p.timeout_seconds);
+  options.retry.max_attempts = 1 + p.retries;
+  options.retry.max_total = Millis(p.retry_seconds);
+  return options;
+}
+
+// The input's kind, from its extension.
+enum class InputKind { kJson, kDxf, kSvg, kUnknown };
+
+InputKind KindOf(const std::string& path) {
+  const std::string ext = absl::AsciiStrToLower(std::filesystem::path(path).extension().string());
+  if (ext == ".json") return InputKind::kJson;
+  if (ext == ".dxf") return InputKind::kDxf;
+  if (ext == ".svg") return InputKind::kSvg;
+  return InputKind::kUnknown;
+}
+
+// LoadedInput is the input as jobs.
+struct LoadedInput {
+  std::vector<v1::GenerateToolpathRequest> requests;
+  LengthUnit unit = LengthUnit::kMillimetre;
+  std::vector<std::string> warnings;
+};
+
+absl::StatusOr<LoadedInput> LoadInput(const PocketInvocation& p) {
+  LoadedInput loaded;
+  const InputKind kind = KindOf(p.input);
+  if (kind == InputKind::kUnknown) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        p.input, ": unknown input format (the extension must be .json, .dxf or .svg)"));
+  }
+  if (kind == InputKind::kJson) {
+    absl::StatusOr<v1::GenerateToolpathRequest> request = ReadJsonRequestFile(p.input);
+    if (!request.ok()) return request.status();
+    ApplyJobFlags(p, &*request);
+    loaded.requests.push_back(std::move(*request));
+    loaded.unit = p.json_unit;
+    return loaded;
+  }
+  if (!p.tool_radius || !p.stepover) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        p.input, ": a drawing gives no tool: --tool-radius and --stepover are required for ",
+        kind == InputKind::kDxf ? ".dxf" : ".svg", " inputs"));
+  }
+  DrawingOptions drawing_options;
+  drawing_options.tolerance = p.tolerance.value_or(kDefaultTolerance);
+  if (!(drawing_options.tolerance > 0.0)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--tolerance=", drawing_options.tolerance,
+                     ": a drawing's curves are joined within the tolerance, which must be > 0"));
+  }
+  drawing_options.keep_inches = p.keep_inches;
+  drawing_options.layers = p.layers;
+  absl::StatusOr<ImportedDrawing> drawing = kind == InputKind::kDxf
+                                                ? ReadDxfFile(p.input, drawing_options)
+                                                : ReadSvgFile(p.input, drawing_options);
+  if (!drawing.ok()) return drawing.status();
+  v1::GenerateToolpathRequest settings;
+  settings.set_label(std::filesystem::path(p.input).stem().string());
+  ApplyJobFlags(p, &settings);
+  loaded.requests = RequestsForDrawing(*drawing, settings, drawing_options.tolerance);
+  loaded.unit = drawing->unit;
+  loaded.warnings = drawing->warnings;
+  return loaded;
+}
+
+// JobRecord is one job as it ran.
+struct JobRecord {
+  v1::GenerateToolpathRequest request;
+  std::vector<v1::GenerateToolpathResponse> events;
+  ClientStatus status;
+  double seconds = 0.0;
+};
+
+// Progress draws the progress line on a terminal.
+class Progress {
+ public:
+  Progress(std::ostream* err, bool enabled, size_t job_count)
+      : err_(err), enabled_(enabled), job_count_(job_count) {}
+
+  void StartJob(size_t job) {
+    job_ = job;
+    start_ = Clock::now();
+  }
+
+  void Event(const v1::GenerateToolpathResponse& event) {
+    if (!enabled_) return;
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
+    const std::string prefix =
+        job_count_ > 1 ? absl::StrFormat("pocket %d/%d  ", job_ + 1, job_count_) : std::string();
+    if (event.has_accepted()) {
+      Draw(absl::StrFormat("%saccepted %s: grid %u x %u, h %g", prefix, event.accepted().job_id(),
+                           event.accepted().grid_width(), event.accepted().grid_height(),
+                           event.accepted().grid_resolution()));
+    } else if (event.has_level()) {
+      Draw(absl::StrFormat("%slevel %u  offset %g  loops %d  elapsed %.2fs", prefix,
+                           event.level().index(), event.level().offset(),
+                           event.level().contours_size(), elapsed));
+    } else if (event.has_summary()) {
+      Draw(absl::StrFormat("%sdone: %u levels in %.2fs", prefix, event.summary().level_count(),
+                           elapsed));
+      *err_ << "\n";
+      err_->flush();
+      drawn_ = false;
+    }
+  }
+
+  // EndJob ends a line left open by a failed job.
+  void EndJob() {
+    if (enabled_ && drawn_) {
+      *err_ << "\n";
+      err_->flush();
+      drawn_ = false;
+    }
+  }
+
+ private:
+  void Draw(const std::string& text) {
+    *err_ << "\r" << text << "\x1b[K";
+    err_->flush();
+    drawn_ = true;
+  }
+
+  std::ostream* err_;
+  bool enabled_;
+  size_t job_count_;
+  size_t job_ = 0;
+  Clock::time_point start_;
+  bool drawn_ = false;
+};
+
+absl::Status WriteFile(const std::string& path, const std::string& contents) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) return absl::PermissionDeniedError(absl::StrCat("cannot create ", path));
+  out << contents;
+  out.flush();
+  if (!out) return absl::DataLossError(absl::StrCat("writing ", path, " failed"));
+  return absl::OkStatus();
+}
+
+std::string JobName(const JobRecord& job, size_t k, size_t count) {
+  if (count <= 1) return job.request.label().empty() ? std::string("job") : job.request.label();
+  return absl::StrFormat("pocket %d of %d (%s)", k + 1, count, job.request.label());
+}
+
+int RunGenerate(const PocketInvocation& p, std::ostream& out, std::ostream& err,
+                bool err_is_terminal) {
+  absl::StatusOr<LoadedInput> input = LoadInput(p);
+  if (!input.ok()) {
+    err << "pocket: " << input.status().message() << "\n";
+    return kPocketExitUsage;
+  }
+  for (const std::string& w : input->warnings) err << "pocket: warning: " << w << "\n";
+
+  // The JSON lines go to a file, to standard output, or nowhere.
+  std::unique_ptr<std::ofstream> jsonl_file;
+  std::ostream* jsonl = nullptr;
+  const bool jsonl_to_stdout =
+      p.output_jsonl == "-" || (p.output_jsonl.empty() && p.svg.empty() && p.gcode.empty());
+  if (jsonl_to_stdout) {
+    jsonl = &out;
+  } else if (!p.output_jsonl.empty()) {
+    jsonl_file = std::make_unique<std::ofstream>(p.output_jsonl, std::ios::trunc);
+    if (!*jsonl_file) {
+      err << "pocket: cannot create " << p.output_jsonl << "\n";
+      return kPocketExitUsage;
+    }
+    jsonl = jsonl_file.get();
+  }
+  JsonlWriter writer(jsonl);
+
+  std::unique_ptr<ToolpathRunner> runner;
+  if (p.server.empty()) {
+    server::JobLimits limits;
+    if (p.max_grid_nodes > 0) limits.max_grid_nodes = p.max_grid_nodes;
+    runner = std::make_unique<EmbeddedRunner>(limits);
+  } else {
+    runner = PocketingClient::Connect(p.server, ClientOptionsFor(p));
+  }
+
+  std::vector<JobRecord> jobs(input->requests.size());
+  Progress progress(&err, err_is_terminal, jobs.size());
+  absl::Status write_status;
+  for (size_t k = 0; k < jobs.size(); ++k) {
+    JobRecord& job = jobs[k];
+    job.request = std::move(input->requests[k]);
+    progress.StartJob(k);
+    const Clock::time_point start = Clock::now();
+    job.status = runner->Generate(job.request, [&](const v1::GenerateToolpathResponse& event) {
+      progress.Event(event);
+      if (jsonl != nullptr && write_status.ok()) write_status = writer.Write(event);
+      job.events.push_back(event);
+      return write_status.ok();
+    });
+    job.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    progress.EndJob();
+    if (!write_status.ok()) {
+      err << "pocket: " << write_status.message() << "\n";
+      return kPocketExitFailed;
+    }
+    if (!job.status.ok()) {
+      err << "pocket: " << JobName(job, k, jobs.size()) << " failed"
+          << (p.server.empty() ? "" : absl::StrCat(" on ", p.server)) << ": "
+          << job.status.ToString() << "\n";
+      return kPocketExitFailed;
+    }
+  }
+  if (jsonl_file) {
+    jsonl_file->close();
+    if (!*jsonl_file) {
+      err << "pocket: writing " << p.output_jsonl << " failed\n";
+      return kPocketExitFailed;
+    }
+  }
+
+  std::vector<ToolpathJobView> views;
+  for (const JobRecord& job : jobs) views.push_back({&job.request, &job.events});
+  if (!p.svg.empty()) {
+    SvgPictureOptions options;
+    options.drawing_size_px = p.svg_size_px;
+    options.unit = input->unit;
+    absl::StatusOr<std::string> svg = RenderToolpathsSvg(views, options);
+    absl::Status s = svg.ok() ? WriteFile(p.svg, *svg) : svg.status();
+    if (!s.ok()) {
+      err << "pocket: picture: " << s.message() << "\n";
+      return kPocketExitFailed;
+    }
+  }
+  if (!p.gcode.empty()) {
+    GcodeOptions options = p.gcode_options;
+    options.unit = input->unit;
+    absl::StatusOr<std::string> program = WriteGcodeJobs(views, options);
+    absl::Status s = program.ok() ? WriteFile(p.gcode, *program) : program.status();
+    if (!s.ok()) {
+      err << "pocket: G-code: " << s.message() << "\n";
+      return kPocketExitFailed;
+    }
+  }
+  if (!jsonl_to_stdout) {
+    for (size_t k = 0; k < jobs.size(); ++k) {
+      const JobRecord& job = jobs[k];
+      int contours = 0, levels = 0;
+      const v1::JobAccepted* accepted = nullptr;
+      for (const v1::GenerateToolpathResponse& e : job.events) {
+        if (e.has_accepted()) accepted = &e.accepted();
+        if (!e.has_level()) continue;
+        ++levels;
+        contours += e.level().contours_size();
+      }
+      out << absl::StrFormat("%s: %d levels, %d contours", JobName(job, k, jobs.size()), levels,
+                             contours);
+      if (accepted) {
+        out << absl::StrFormat(
+            " (grid %u x %u, h %g, %s)", accepted->grid_width(), accepted->grid_height(),
+            accepted->grid_resolution(),
+            absl::AsciiStrToLower(v1::Scheme_Name(accepted->scheme()).substr(7)));
+      }
+      out << absl::StrFormat(" in %.3f s%s\n", job.seconds,
+                             p.server.empty() ? " (embedded)" : absl::StrCat(" on ", p.server));
+    }
+    std::vector<std::string> written;
+    for (const std::string* path : {&p.output_jsonl, &p.svg, &p.gcode}) {
+      if (!path->empty()) written.push_back(*path);
+    }
+    out << "wrote " << absl::StrJoin(written, ", ") << "\n";
+  }
+  return kPocketExitOk;
+}
+
+int RunInfo(const PocketInvocation& p, std::ostream& out, std::ostream& err) {
+  std::unique_ptr<PocketingClient> client = PocketingClient::Connect(p.server, ClientOptionsFor(p));
+  v1::GetServerInfoResponse info;
+  const ClientStatus status = client->GetServerInfo(&info);
+  if (!status.ok()) {
+    err << "pocket: info from " << p.server << " failed: " << status.ToString() << "\n";
+    return kPocketExitFailed;
+  }
+  if (p.json) {
+    google::protobuf::util::JsonPrintOptions options;
+    options.add_whitespace = true;
+    options.always_print_primitive_fields = true;
+    std::string text;
+    if (!google::protobuf::util::MessageToJsonString(info, &text, options).ok()) {
+      err << "pocket: cannot print the server info as JSON\n";
+      return kPocketExitFailed;
+    }
+    out << text;
+    return kPocketExitOk;
+  }
+  std::vector<std::string> schemes;
+  for (int s : info.schemes()) {
+    schemes.push_back(absl::AsciiStrToLower(v1::Scheme_Name(static_cast<v1::Scheme>(s)).substr(7)));
+  }
+  out << "server: " << p.server << "\n"
+      << "version: " << info.version() << "\n"
+      << "schemes: " << absl::StrJoin(schemes, ", ") << "\n"
+      << "default scheme: "
+      << absl::AsciiStrToLower(v1::Scheme_Name(info.default_scheme()).substr(7)) << "\n"
+      << "default tolerance: " << info.default_tolerance() << "\n"
+      << "max grid nodes: " << info.max_grid_nodes() << "\n"
+      << "max segments: " << info.max_segments() << "\n"
+      << "max request bytes: " << info.max_request_bytes() << "\n"
+      << "max label bytes: " << info.max_label_bytes() << "\n"
+      << "workers: " << info.workers() << "\n"
+      << "queue capacity: " << info.queue_capacity() << "\n"
+      << "draining: " << (info.draining() ? "yes" : "no") << "\n";
+  return kPocketExitOk;
+}
+
+int RunHealth(const PocketInvocation& p, std::ostream& out, std::ostream& err) {
+  std::unique_ptr<PocketingClient> client = PocketingClient::Connect(p.server, ClientOptionsFor(p));
+  grpc::health::v1::HealthCheckResponse::ServingStatus serving =
+      grpc::health::v1::HealthCheckResponse::UNKNOWN;
+  const ClientStatus status =
+      client->CheckHealth(p.health_service, &serving, Millis(p.timeout_seconds));
+  if (!status.ok()) {
+    err << "pocket: health of " << p.server << " failed: " << status.ToString() << "\n";
+    return kPocketExitFailed;
+  }
+  out << grpc::health::v1::HealthCheckResponse::ServingStatus_Name(serving) << "\n";
+  return serving == grpc::health::v1::HealthCheckResponse::SERVING ? kPocketExitOk
+                                                                   : kPocketExitFailed;
+}
+
+}  // namespace
+
+absl::StatusOr<PocketInvocation> ParsePocketArgs(const std::vector<std::string>& args) {
+  PocketInvocation p;
+  if (args.empty()) {
+    return absl::InvalidArgumentError("no command given (generate, info, health or --help)");
+  }
+  const std::string& command = args[0];
+  if (command == "--help" || command == "-h" || command == "help") {
+    p.command = PocketCommand::kHelp;
+    return p;
+  }
+  if (command == "generate") {
+    p.command = PocketCommand::kGenerate;
+  } else if (command == "info") {
+    p.command = PocketCommand::kInfo;
+  } else if (command == "health") {
+    p.command = PocketCommand::kHealth;
+  } else {
+    return absl::InvalidArgumentError(
+        absl::StrCat("unknown command '", command, "' (generate, info, health or --help)"));
+  }
+  const std::vector<Flag> flags = Flags();
+  for (size_t i = 1; i < args.size(); ++i) {
+    absl::string_view arg = args[i];
+    if (arg == "--help" || arg == "-h") {
+      p.command = PocketCommand::kHelp;
+      return p;
+    }
+    if (arg.substr(0, 2) != "--") {
+      return absl::InvalidArgumentError(absl::StrCat("unexpected argument '", arg, "'"));
+    }
+    arg.remove_prefix(2);
+    absl::string_view name = arg, value;
+    bool has_value = false;
+    if (const size_t eq = arg.find('='); eq != absl::string_view::npos) {
+      name = arg.substr(0, eq);
+      value = arg.substr(eq + 1);
+      has_value = true;
+    }
+    const Flag* flag = nullptr;
+    for (const Flag& f : flags) {
+      if (name == f.name) flag = &f;
+    }
+    if (flag == nullptr) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("unknown flag --", name, " (see pocket --help)"));
+    }
+    if ((flag->commands & CommandBit(p.command)) == 0) {
+      return absl::InvalidArgumentError(absl::StrCat("--", name, " is not a flag of 'pocket ",
+                                                     CommandName(p.command),
+                                                     "' (see pocket --help)"));
+    }
+    if (flag->value_name == nullptr) {
+      if (has_value) {
+        return absl::InvalidArgumentError(absl::StrCat("--", name, " takes no value"));
+      }
+    } else if (!has_value) {
+      if (i + 1 >= args.size()) {
+        return absl::InvalidArgumentError(absl::StrCat("--", name, " needs a value"));
+      }
+      value = args[++i];
+    }
+    if (absl::Status s = flag->set(value, &p); !s.ok()) return s;
+  }
+  if (p.command == PocketCommand::kGenerate && p.input.empty()) {
+    return absl::InvalidArgumentError("pocket generate needs --input FILE");
+  }
+  if ((p.command == PocketCommand::kInfo || p.command == PocketCommand::kHealth) &&
+      p.server.empty()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("pocket ", CommandName(p.command), " needs --server HOST:PORT"));
+  }
+  return p;
+}
+
+std::string PocketUsage() {
+  std::string usage =
+      "pocket: contour-parallel pocket toolpaths by fast marching (pocketing.v1), computed in "
+      "this process or by pocketd.\n\n"
+      "Usage:\n"
+      "  pocket generate --input FILE [--server HOST:PORT] [--output FILE.jsonl] "
+      "[--svg FILE.svg] [--gcode FILE.nc] [flags]\n"
+      "  pocket info --server HOST:PORT [--timeout SECONDS] [--json] [--retries N]\n"
+      "  pocket health --server HOST:PORT [--service NAME] [--timeout SECONDS]\n"
+      "  pocket --help\n\n"
+      "generate: reads a pocket, runs one job per pocket (a drawing with several disjoint "
+      "outer loops is several pockets) and writes what was asked: the JSON lines hold every "
+      "job's events in job order, the picture and the program hold every pocket. A progress "
+      "line (level, offset, loops, elapsed) is drawn on stderr when it is a terminal.\n"
+      "info: prints the server's version, schemes and limits.\n"
+      "health: prints the grpc.health.v1 status; exit 0 only when SERVING (a container's "
+      "probe).\n\n"
+      "Exit status: 0 success; 1 a job or call failed (the status code and every field "
+      "violation are printed) or health is not SERVING; 2 a usage error or an unreadable "
+      "input.\n";
+  const std::vector<std::pair<const char*, const char*>> sections = {
+      {"files", "Files and server"},
+      {"job",
+       "Job (override the input; for .dxf and .svg --tool-radius and --stepover are "
+       "required)"},
+      {"drawing", "Drawings"},
+      {"gcode", "G-code (lengths in the input's unit)"},
+      {"picture", "Picture"},
+      {"connection", "Connection and limits"},
+      {"info", "info and health"}};
+  for (const auto& [key, title] : sections) {
+    absl::StrAppend(&usage, "\n", title, ":\n");
+    for (const Flag& f : Flags()) {
+      if (absl::string_view(f.section) != key) continue;
+      std::vector<std::string> commands;
+      if (f.commands & kGen) commands.push_back("generate");
+      if (f.commands & kInfo) commands.push_back("info");
+      if (f.commands & kHealth) commands.push_back("health");
+      absl::StrAppendFormat(&usage, "  --%s%s%s   [%s]\n      %s\n", f.name,
+                            f.value_name ? "=" : "", f.value_name ? f.value_name : "",
+                            absl::StrJoin(commands, ", "), f.help);
+    }
+  }
+  absl::StrAppend(&usage, "\n  --help\n      print this text and exit 0\n");
+  return usage;
+}
+
+void ApplyJobFlags(const PocketInvocation& p, v1::GenerateToolpathRequest* request) {
+  if (p.tool_radius) request->set_tool_radius(*p.tool_radius);
+  if (p.stepover) request->set_stepover(*p.stepover);
+  if (p.grid_resolution) request->set_grid_resolution(*p.grid_resolution);
+  if (p.scheme) request->set_scheme(*p.scheme);
+  if (p.tolerance) request->set_tolerance(*p.tolerance);
+  if (p.max_levels) request->set_max_levels(*p.max_levels);
+  if (p.boundary_sample_ratio) request->set_boundary_sample_ratio(*p.boundary_sample_ratio);
+  if (p.label) request->set_label(*p.label);
+}
+
+int RunPocket(const PocketInvocation& invocation, std::ostream& out, std::ostream& err,
+              bool err_is_terminal) {
+  switch (invocation.command) {
+    case PocketCommand::kHelp:
+      out << PocketUsage();
+      return kPocketExitOk;
+    case PocketCommand::kGenerate:
+      return RunGenerate(invocation, out, err, err_is_terminal);
+    case PocketCommand::kInfo:
+      return RunInfo(invocation, out, err);
+    case PocketCommand::kHealth:
+      return RunHealth(invocation, out, err);
+  }
+  return kPocketExitUsage;
+}
+
+}  // namespace pocketing::client
