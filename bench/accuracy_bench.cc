@@ -8,7 +8,8 @@
 // Errors are |phi_exact(vertex) - offset| over every output vertex, in the
 // pocket's unit. Times are the median of --repeats runs (default 3).
 //
-// Usage: accuracy_bench [--repeats R] [--json]
+// Usage: accuracy_bench [--repeats R] [--h H] [--json]
+// (--h: only that grid spacing instead of 2, 1, 0.5 and 0.25.)
 
 #include <algorithm>
 #include <chrono>
@@ -78,11 +79,18 @@ Result Run(const Case& c, Scheme scheme, double h) {
 
 int Main(int argc, char** argv) {
   int repeats = 3;
+  std::vector<double> hs = {2.0, 1.0, 0.5, 0.25};
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--repeats") && i + 1 < argc) {
       repeats = std::max(1, std::atoi(argv[++i]));
+    } else if (!std::strcmp(argv[i], "--h") && i + 1 < argc) {
+      hs = {std::atof(argv[++i])};
+      if (!(hs[0] > 0.0)) {
+        std::fprintf(stderr, "accuracy_bench: --h must be positive\n");
+        return 2;
+      }
     } else if (std::strcmp(argv[i], "--json") != 0) {
-      std::fprintf(stderr, "usage: accuracy_bench [--repeats R] [--json]\n");
+      std::fprintf(stderr, "usage: accuracy_bench [--repeats R] [--h H] [--json]\n");
       return 2;
     }
   }
@@ -96,7 +104,7 @@ int Main(int argc, char** argv) {
       {"nurbs", testing::BlobPocket(), [&blob](Vec2 p) { return blob.SignedDistance(p); }, 3, 5.5},
   };
   for (const Case& c : cases) {
-    for (double h : {2.0, 1.0, 0.5, 0.25}) {
+    for (double h : hs) {
       for (Scheme scheme : {Scheme::kAxis, Scheme::kMultiStencil, Scheme::kExact}) {
         std::vector<Result> runs;
         for (int k = 0; k < repeats; ++k) runs.push_back(Run(c, scheme, h));

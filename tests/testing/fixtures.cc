@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace pocketing::testing {
@@ -126,6 +127,81 @@ double Fig10Distance(Vec2 p) {
     return -std::min({p.x - x0, x0 + 100.0 - p.x, p.y - 200.0, 300.0 - p.y});
   }
   return std::min({inside, d1, d2});
+}
+
+namespace {
+
+// The vertices of many-islands island (i, j), as ManyIslandsPocket builds
+// them (ManyIslandsDistance uses the same points, bit for bit).
+constexpr int kManyIslandsPerSide = 20;
+constexpr int kManyIslandsChords = 64;
+constexpr double kManyIslandsPitch = 50.0;
+
+Vec2 ManyIslandsCentre(int i, int j) {
+  return {0.5 * kManyIslandsPitch + kManyIslandsPitch * i,
+          0.5 * kManyIslandsPitch + kManyIslandsPitch * j};
+}
+
+Vec2 ManyIslandsVertex(Vec2 centre, int k) {
+  const double a = 2.0 * std::numbers::pi * (k % kManyIslandsChords) / kManyIslandsChords;
+  return {centre.x + kManyIslandsRadius * std::cos(a), centre.y + kManyIslandsRadius * std::sin(a)};
+}
+
+// Signed distance from p to the island about `centre` (negative inside).
+double ManyIslandsIslandDistance(Vec2 centre, Vec2 p) {
+  double d2 = std::numeric_limits<double>::infinity();
+  bool inside = true;
+  Vec2 a = ManyIslandsVertex(centre, 0);
+  for (int k = 0; k < kManyIslandsChords; ++k) {
+    const Vec2 b = ManyIslandsVertex(centre, k + 1);
+    const CurvePoint cp = ClosestPointOnLine(a, b, p);
+    d2 = std::min(d2, cp.distance * cp.distance);
+    // Counter-clockwise convex polygon: inside is left of every edge.
+    if (Cross(b - a, p - a) < 0.0) inside = false;
+    a = b;
+  }
+  const double d = std::sqrt(d2);
+  return inside ? -d : d;
+}
+
+}  // namespace
+
+Pocket ManyIslandsPocket() {
+  Pocket pocket;
+  pocket.boundary = RectangleLoop(0, 0, 1000, 1000);
+  for (int j = 0; j < kManyIslandsPerSide; ++j) {
+    for (int i = 0; i < kManyIslandsPerSide; ++i) {
+      const Vec2 c = ManyIslandsCentre(i, j);
+      Loop island;
+      for (int k = 0; k < kManyIslandsChords; ++k) {
+        island.segments.push_back(Line{ManyIslandsVertex(c, k), ManyIslandsVertex(c, k + 1)});
+      }
+      pocket.islands.push_back(std::move(island));
+    }
+  }
+  return pocket;
+}
+
+double ManyIslandsDistance(Vec2 p) {
+  const double inside = std::min({p.x, 1000.0 - p.x, p.y, 1000.0 - p.y});
+  if (inside <= 0.0) return -RectangleDistance(p, 0, 0, 1000, 1000);
+  // The nearest island is among the 3 x 3 around the lattice cell of p: the
+  // island of that cell is nearer than pitch/sqrt(2) (its centre is), every
+  // island outside the block at least 1.5·pitch - r away.
+  const int ci =
+      std::clamp(static_cast<int>(std::floor(p.x / kManyIslandsPitch)), 0, kManyIslandsPerSide - 1);
+  const int cj =
+      std::clamp(static_cast<int>(std::floor(p.y / kManyIslandsPitch)), 0, kManyIslandsPerSide - 1);
+  double best = inside;
+  for (int j = std::max(0, cj - 1); j <= std::min(kManyIslandsPerSide - 1, cj + 1); ++j) {
+    for (int i = std::max(0, ci - 1); i <= std::min(kManyIslandsPerSide - 1, ci + 1); ++i) {
+      const Vec2 c = ManyIslandsCentre(i, j);
+      // The polygon is no nearer than its circumcircle.
+      if (Distance(p, c) - kManyIslandsRadius >= best) continue;
+      best = std::min(best, ManyIslandsIslandDistance(c, p));
+    }
+  }
+  return best;
 }
 
 }  // namespace pocketing::testing

@@ -87,6 +87,24 @@ Pocket BlobPocket();
 // [x0, x1] x [y0, y1] (0 inside).
 double RectangleDistance(Vec2 p, double x0, double y0, double x1, double y1);
 
+// ManyIslandsPocket returns the "many islands" benchmark pocket: the square
+// [0, 1000]^2 with 400 islands on a 20 x 20 lattice, island (i, j) centred
+// at (25 + 50i, 25 + 50j), each the regular 64-gon inscribed in the circle of
+// radius kManyIslandsRadius about its centre (vertex k at angle 2·pi·k/64),
+// as 64 lines. With R = 3 and S = 4 (levels 3, 7, ..., 23) no topological
+// event is within 1 of a level: the islands' offsets meet the walls' at 8
+// (vertex to wall 16) and each other at 16 (vertex to vertex 32), and the
+// largest distance, at the lattice cells' centres, is 25·sqrt(2) - 9 = 26.36.
+Pocket ManyIslandsPocket();
+
+// kManyIslandsRadius is the circumradius of ManyIslandsPocket()'s islands.
+inline constexpr double kManyIslandsRadius = 9.0;
+
+// ManyIslandsDistance returns the exact signed distance of
+// ManyIslandsPocket() at p (positive in the region), from the walls and the
+// polygons of the islands near p.
+double ManyIslandsDistance(Vec2 p);
+
 }  // namespace pocketing::testing
 
 #endif  // POCKETING_TESTS_TESTING_FIXTURES_H_

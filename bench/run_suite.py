@@ -1,0 +1,421 @@
+#!/usr/bin/python3
+# Copyright 2026 The pocketing Authors. Licensed under the Apache License 2.0.
+"""run_suite: the benchmark suite of issue 7, in one run (bench/run.sh builds
+the programs and calls this). Measures, medians of --repeats runs:
+
+  ours     speed_bench per scheme on the point-source box and the Fig. 10
+           pocket, grids from 1e4 to 1.6e7 nodes (a child process per run,
+           so that its peak resident memory is its own), and on the many-
+           islands pocket at the default grid;
+  skfmm    skfmm_bench.py, orders 1 and 2, on the same grids, plus
+           find_contours for the same levels (one process per grid and order,
+           peak memory reset between repeats);
+  clipper  clipper_bench, repeated (and direct) offsetting on Fig. 10 and the
+           many-islands pocket;
+  errors   accuracy_bench (vertex errors per scheme and h on three pockets).
+
+Writes every row (raw runs and medians) to <out>/suite.json, the figures the
+README cites to <out>/summary.json, the plots <out>/time_vs_nodes.png and
+<out>/error_vs_h.png, and prints a table per group with ratios (ours / peer)
+and every target of the issue as MET or NOT MET with its numbers.
+
+--smoke runs every program once on its smallest problem (seconds) into a
+scratch directory: it proves the suite works, its numbers mean nothing.
+"""
+
+import argparse
+import json
+import math
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SCHEMES = ["axis", "multi_stencil", "exact"]
+# Point-source box [0, 50]^2: nodes per side (1.0e4 ... 1.6e7 nodes).
+POINT_SIDES = [101, 201, 317, 633, 1001, 2001, 4001]
+# Fig. 10 at h (GridFor adds 2 cells each side): 105^2 = 1.1e4 ... 4005^2 = 1.6e7.
+FIG10_HS = [5.0, 2.5, 1.6, 0.8, 0.5, 0.25, 0.125]
+FIG10_TARGET_H = 0.25  # 2005 x 2005 nodes
+CHILD_TIMEOUT = 900  # seconds; no single run comes near it
+
+
+def log(msg):
+    print(msg, flush=True)
+
+
+def run_json(cmd, env=None):
+    """Runs cmd, returns the JSON objects it printed (one per line)."""
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True, timeout=CHILD_TIMEOUT,
+                         env=env)
+    return [json.loads(line) for line in out.stdout.splitlines() if line.startswith("{")]
+
+
+def median_row(rows):
+    """Per-field median of numeric fields (the first row's value otherwise)."""
+    m = dict(rows[0])
+    for k, v in rows[0].items():
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            m[k] = statistics.median(r[k] for r in rows)
+    m["repeats"] = len(rows)
+    return m
+
+
+def machine():
+    model = "unknown"
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    model = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return {"nproc": os.cpu_count(), "cpu": model, "kernel": platform.release(),
+            "load_average_at_start": os.getloadavg()}
+
+
+class Suite:
+    def __init__(self, args):
+        self.a = args
+        self.bin = args.bin_dir
+        self.rows = []  # every raw and median row
+        self.med = {}  # key -> median row
+
+    # --- ours -------------------------------------------------------------
+    def ours(self, case, scheme, size):
+        if ("ours", case, scheme, size) in self.med:
+            return self.med[("ours", case, scheme, size)]
+        if case == "point_source":
+            cmd = [os.path.join(self.bin, "speed_bench"), "--case", case, "--scheme", scheme,
+                   "--side", str(size)]
+        else:
+            cmd = [os.path.join(self.bin, "speed_bench"), "--case", case, "--scheme", scheme,
+                   "--h", repr(size)]
+        runs = []
+        for _ in range(self.a.repeats):
+            runs.extend(run_json(cmd))
+        for r in runs:
+            r["row"] = "run"
+        self.rows.extend(runs)
+        m = median_row(runs)
+        m["row"] = "median"
+        self.rows.append(m)
+        self.med[("ours", case, scheme, size)] = m
+        return m
+
+    # --- scikit-fmm -------------------------------------------------------
+    def skfmm(self, case, size):
+        cmd = ["/usr/bin/python3", os.path.join(HERE, "skfmm_bench.py"), "--case", case,
+               "--repeats", str(self.a.repeats), "--orders", "1,2"]
+        cmd += ["--side", str(size)] if case == "point_source" else ["--h", repr(size)]
+        # Large arrays straight from mmap and back, so that the peak memory
+        # of each call is its own (glibc would otherwise keep freed arrays).
+        env = dict(os.environ, MALLOC_MMAP_THRESHOLD_="65536")
+        runs = run_json(cmd, env=env)
+        for r in runs:
+            r["row"] = "run"
+        self.rows.extend(runs)
+        out = {}
+        for order in (1, 2):
+            m = median_row([r for r in runs if r["order"] == order])
+            m["row"] = "median"
+            self.rows.append(m)
+            self.med[("skfmm", case, order, size)] = m
+            out[order] = m
+        return out
+
+    # --- Clipper ----------------------------------------------------------
+    def clipper(self, case, mode):
+        cmd = [os.path.join(self.bin, "clipper_bench"), "--case", case, "--mode", mode]
+        runs = []
+        for _ in range(self.a.repeats):
+            runs.extend(run_json(cmd))
+        for r in runs:
+            r["row"] = "run"
+        self.rows.extend(runs)
+        m = median_row(runs)
+        m["row"] = "median"
+        self.rows.append(m)
+        self.med[("clipper", case, mode)] = m
+        return m
+
+    # --- the run ----------------------------------------------------------
+    def run(self):
+        a = self.a
+        sides = POINT_SIDES[:1] if a.smoke else POINT_SIDES
+        hs = FIG10_HS[:1] if a.smoke else FIG10_HS
+        islands_h = 4.0 if a.smoke else 0.0  # 0: the default grid (min(R, S)/4 for exact)
+        t0 = time.time()
+
+        log("== point source, ours vs scikit-fmm (march + find_contours at r = 2, 4, ..., 24)")
+        self.grid_table("point_source", sides)
+        log("== Fig. 10 pocket (R = 11, S = 22), ours (whole job) vs scikit-fmm + find_contours")
+        self.grid_table("fig10", hs)
+
+        log("== many islands (400 64-gons, R = 3, S = 4, every level) and Fig. 10: ours vs Clipper")
+        cases = [("fig10", FIG10_TARGET_H if not a.smoke else hs[0]),
+                 ("many_islands", islands_h)]
+        for case, h in cases:
+            o = self.ours(case, "exact", h)
+            log(f"  ours exact {case} h={o['h']:g}: {o['total_seconds']:.4f} s, "
+                f"{o['levels']} levels, {o['contours']} loops, {o['vertices']} vertices, "
+                f"max error {o['max_error']:.3g}")
+            modes = ["repeated"] if a.smoke and case == "many_islands" else ["repeated", "direct"]
+            if a.smoke and case == "many_islands":
+                continue  # Clipper on 400 islands takes seconds: not a smoke test
+            for mode in modes:
+                c = self.clipper(case, mode)
+                log(f"  clipper {mode:8s} {case}: {c['seconds']:.4f} s, {c['levels']} levels, "
+                    f"{c['contours']} loops, {c['vertices']} vertices, max error "
+                    f"{c['max_error']:.3g}; ours/clipper time {o['total_seconds'] / c['seconds']:.3f}")
+
+        log("== accuracy_bench (vertex error per scheme and h)")
+        cmd = [os.path.join(self.bin, "accuracy_bench"), "--repeats", "1"]
+        if a.smoke:
+            cmd += ["--h", "2"]
+        acc = run_json(cmd)
+        for r in acc:
+            r["row"] = "accuracy"
+        self.rows.extend(acc)
+        log(f"  {len(acc)} rows")
+        if a.smoke:
+            fmm = run_json([os.path.join(self.bin, "fmm_bench"), "--max-nodes", "3000",
+                            "--repeats", "1"])
+            log(f"  fmm_bench: {len(fmm)} rows")
+
+        elapsed = time.time() - t0
+        targets = self.targets(hs, sides)
+        self.write(targets, elapsed)
+        self.plots()
+        log(f"== suite took {elapsed:.0f} s; results in {a.out}")
+        return 0
+
+    def grid_table(self, case, sizes):
+        log(f"  {'nodes':>9s} {'scheme':>13s} {'init':>8s} {'march':>8s} {'contour':>8s} "
+            f"{'total':>8s} {'Mnode/s':>8s} {'B/node':>7s} {'max err':>9s} | "
+            f"{'skfmm o1':>8s} {'skfmm o2':>8s} {'+contours':>9s} {'o2 err':>9s} | "
+            f"{'o2/ours march':>13s} {'o2+fc/ours':>10s}")
+        for size in sizes:
+            peers = self.skfmm(case, size)
+            o2 = peers[2]
+            for scheme in SCHEMES:
+                o = self.ours(case, scheme, size)
+                init_march = o["init_seconds"] + o["march_seconds"]
+                log(f"  {o['nodes']:9.0f} {scheme:>13s} {o['init_seconds']:8.4f} "
+                    f"{o['march_seconds']:8.4f} {o['contour_seconds']:8.4f} "
+                    f"{o['total_seconds']:8.4f} {o['nodes'] / o['march_seconds'] / 1e6:8.2f} "
+                    f"{o['bytes_per_node']:7.2f} {o['max_error']:9.3g} | "
+                    f"{peers[1]['distance_seconds']:8.4f} {o2['distance_seconds']:8.4f} "
+                    f"{o2['contour_seconds']:9.4f} {o2['max_error']:9.3g} | "
+                    f"{o2['distance_seconds'] / init_march:13.2f} "
+                    f"{o2['total_seconds'] / o['total_seconds']:10.2f}")
+
+    # --- targets ----------------------------------------------------------
+    def targets(self, hs, sides):
+        a = self.a
+        t = []
+        h = FIG10_TARGET_H if not a.smoke else hs[0]
+        o2 = self.med[("skfmm", "fig10", 2, h)]
+        peer_rate = o2["nodes"] / o2["distance_seconds"]
+
+        def add(name, met, detail):
+            t.append({"target": name, "met": bool(met), "detail": detail})
+
+        for scheme, need in (("exact", 10.0), ("multi_stencil", 5.0)):
+            o = self.med[("ours", "fig10", scheme, h)]
+            rate = o["nodes"] / (o["init_seconds"] + o["march_seconds"])
+            march_rate = o["nodes"] / o["march_seconds"]
+            add(f"march Fig. 10 {o['nodes']:.0f} nodes, {scheme} >= {need:g}x scikit-fmm order 2 "
+                "nodes/s",
+                rate >= need * peer_rate,
+                f"ours {rate / 1e6:.2f} Mnode/s initialization + march ({march_rate / 1e6:.2f} "
+                f"march alone), scikit-fmm order 2 {peer_rate / 1e6:.3f} Mnode/s: "
+                f"{rate / peer_rate:.2f}x ({march_rate / peer_rate:.2f}x march alone)")
+
+        o = self.med[("ours", "fig10", "exact", h)]
+        peer = o2["distance_seconds"] + o2["contour_seconds"]
+        add("whole job Fig. 10 h = 0.25 (exact) >= 10x faster than scikit-fmm order 2 + "
+            "find_contours, at lower error",
+            peer >= 10 * o["total_seconds"] and o["max_error"] < o2["max_error"],
+            f"ours {o['total_seconds']:.4f} s, max vertex error {o['max_error']:.3g}; peer "
+            f"{peer:.4f} s ({o2['distance_seconds']:.4f} + {o2['contour_seconds']:.4f}), max "
+            f"vertex error {o2['max_error']:.3g}: {peer / o['total_seconds']:.2f}x")
+
+        if ("clipper", "many_islands", "repeated") in self.med:
+            o = self.med[("ours", "many_islands", "exact", 0.0)]
+            c = self.med[("clipper", "many_islands", "repeated")]
+            add("many islands: faster than Clipper repeated offsetting, every level",
+                o["total_seconds"] < c["seconds"],
+                f"ours {o['total_seconds']:.4f} s ({o['levels']} levels, {o['contours']} loops, "
+                f"max error {o['max_error']:.3g}), Clipper {c['seconds']:.4f} s ({c['levels']} "
+                f"levels, {c['contours']} loops, max error {c['max_error']:.3g}): "
+                f"{c['seconds'] / o['total_seconds']:.2f}x")
+
+        for scheme, cap in (("multi_stencil", 16.0), ("exact", 24.0)):
+            worst = []
+            for case, sizes in (("fig10", hs), ("point_source", sides)):
+                for size in sizes:
+                    o = self.med[("ours", case, scheme, size)]
+                    if o["nodes"] >= 1e6 or a.smoke:
+                        worst.append((o["bytes_per_node"], case, o["nodes"]))
+            b, case, n = max(worst)
+            add(f"memory {scheme} <= {cap:g} bytes per node (peak RSS, grids >= 1e6 nodes)",
+                b <= cap, f"largest {b:.2f} B/node ({case}, {n:.0f} nodes)")
+
+        o = self.med[("ours", "fig10", "exact", h)]
+        share = o["first_level_seconds"] / o["total_seconds"]
+        add("time to first level <= 20% of the job, Fig. 10 h = 0.25 (in-process LevelSink; "
+            "pocketd adds a constant)", share <= 0.2,
+            f"first level after {o['first_level_seconds']:.4f} s of {o['total_seconds']:.4f} s: "
+            f"{100 * share:.1f}%")
+
+        if not a.smoke:
+            lo, hi = 1e5, 1.6e7
+            bound = math.log(hi) / math.log(lo)
+            for case, sizes in (("point_source", sides), ("fig10", hs)):
+                for scheme in SCHEMES:
+                    rows = [self.med[("ours", case, scheme, s)] for s in sizes]
+                    small = min(rows, key=lambda r: abs(math.log(r["nodes"] / lo)))
+                    big = min(rows, key=lambda r: abs(math.log(r["nodes"] / hi)))
+                    for what in ("march_seconds", "total_seconds"):
+                        g = (big[what] / big["nodes"]) / (small[what] / small["nodes"])
+                        gl = math.log(big["nodes"]) / math.log(small["nodes"])
+                        add(f"growth {case} {scheme} {what.split('_')[0]}: time per node "
+                            f"{small['nodes']:.0f} -> {big['nodes']:.0f} nodes grows <= log N",
+                            g <= gl,
+                            f"time per node x{g:.3f}, log N x{gl:.3f} (bound {bound:.3f} for "
+                            "1e5 -> 1.6e7)")
+        log("== targets")
+        for x in t:
+            log(f"  {'MET    ' if x['met'] else 'NOT MET'}  {x['target']}: {x['detail']}")
+        return t
+
+    # --- output -----------------------------------------------------------
+    def write(self, targets, elapsed):
+        a = self.a
+        os.makedirs(a.out, exist_ok=True)
+        meta = {"machine": machine(), "repeats": a.repeats, "smoke": a.smoke,
+                "seconds": elapsed, "command": "bench/run.sh" + (" --smoke" if a.smoke else "")}
+        with open(os.path.join(a.out, "suite.json"), "w") as f:
+            json.dump({"meta": meta, "targets": targets, "rows": self.rows}, f, indent=1)
+        # The small file the README's numbers come from: medians only.
+        keep = ("case", "scheme", "order", "mode", "h", "nodes", "init_seconds", "march_seconds",
+                "contour_seconds", "total_seconds", "first_level_seconds", "distance_seconds",
+                "seconds", "levels", "contours", "vertices", "max_error", "mean_error",
+                "bytes_per_node", "repeats")
+        med = []
+        for key, r in self.med.items():
+            row = {"program": key[0]}
+            row.update({k: r[k] for k in keep if k in r})
+            med.append(row)
+        with open(os.path.join(a.out, "summary.json"), "w") as f:
+            json.dump({"meta": meta, "targets": targets, "medians": med}, f, indent=1)
+
+    def plots(self):
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        a = self.a
+        fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
+        for ax, case, title in ((axes[0], "point_source", "point source (march)"),
+                                (axes[1], "fig10", "Fig. 10 pocket (whole job)")):
+            keyed = [k for k in self.med if k[1] == case and k[0] in ("ours", "skfmm")]
+            sizes = sorted({k[3] for k in keyed})
+            if not sizes:
+                continue
+            field = "march_seconds" if case == "point_source" else "total_seconds"
+            for scheme, style in zip(SCHEMES, ("o-", "s-", "^-")):
+                pts = sorted((self.med[("ours", case, scheme, s)]["nodes"],
+                              self.med[("ours", case, scheme, s)][field]) for s in sizes)
+                ax.loglog(*zip(*pts), style, label=f"ours {scheme}")
+            for order, style in ((1, "x--"), (2, "+--")):
+                pts = sorted((self.med[("skfmm", case, order, s)]["nodes"],
+                              self.med[("skfmm", case, order, s)]["distance_seconds"] +
+                              (self.med[("skfmm", case, order, s)]["contour_seconds"]
+                               if case == "fig10" else 0.0)) for s in sizes)
+                ax.loglog(*zip(*pts), style,
+                          label=f"scikit-fmm order {order}" + (" + find_contours"
+                                                               if case == "fig10" else ""))
+            # N log N through our exact scheme's largest point.
+            ref = max(((self.med[("ours", case, "exact", s)]["nodes"],
+                        self.med[("ours", case, "exact", s)][field]) for s in sizes))
+            xs = [self.med[("ours", case, "exact", s)]["nodes"] for s in sizes]
+            xs.sort()
+            c = ref[1] / (ref[0] * math.log(ref[0]))
+            ax.loglog(xs, [c * x * math.log(x) for x in xs], "k:", label="N log N")
+            ax.set_xlabel("grid nodes N")
+            ax.set_ylabel("seconds (median of %d)" % a.repeats)
+            ax.set_title(title)
+            ax.grid(True, which="both", alpha=0.3)
+            ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(os.path.join(a.out, "time_vs_nodes.png"), dpi=110)
+        plt.close(fig)
+
+        fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
+        ax = axes[0]
+        keyed = sorted({k[3] for k in self.med if k[1] == "point_source" and k[0] == "ours"})
+        for scheme, style in zip(SCHEMES, ("o-", "s-", "^-")):
+            pts = sorted((self.med[("ours", "point_source", scheme, s)]["h"],
+                          max(self.med[("ours", "point_source", scheme, s)]["mean_error"], 1e-17))
+                         for s in keyed)
+            ax.loglog(*zip(*pts), style, label=f"ours {scheme}")
+        for order, style in ((1, "x--"), (2, "+--")):
+            pts = sorted((self.med[("skfmm", "point_source", order, s)]["h"],
+                          self.med[("skfmm", "point_source", order, s)]["mean_error"])
+                         for s in keyed)
+            ax.loglog(*zip(*pts), style, label=f"scikit-fmm order {order}")
+        ax.set_xlabel("h")
+        ax.set_ylabel("mean |phi - exact| over all nodes")
+        ax.set_title("point source: field error")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+
+        ax = axes[1]
+        acc = [r for r in self.rows if r.get("row") == "accuracy"]
+        fig10 = sorted({k[3] for k in self.med if k[1] == "fig10" and k[0] == "ours"})
+        for scheme, style in zip(SCHEMES, ("o-", "s-", "^-")):
+            pts = sorted((self.med[("ours", "fig10", scheme, s)]["h"],
+                          max(self.med[("ours", "fig10", scheme, s)]["max_error"], 1e-17))
+                         for s in fig10)
+            ax.loglog(*zip(*pts), style, label=f"ours {scheme}, Fig. 10")
+            for pocket, ps in (("three_islands", ":"), ("nurbs", "-.")):
+                q = sorted((r["h"], max(r["max_error"], 1e-17)) for r in acc
+                           if r["pocket"] == pocket and r["scheme"] == scheme)
+                if q:
+                    ax.loglog(*zip(*q), style[0] + ps, alpha=0.5,
+                              label=f"ours {scheme}, {pocket}")
+        for order, style in ((1, "x--"), (2, "+--")):
+            pts = sorted((self.med[("skfmm", "fig10", order, s)]["h"],
+                          self.med[("skfmm", "fig10", order, s)]["max_error"]) for s in fig10)
+            ax.loglog(*zip(*pts), style, label=f"scikit-fmm order {order} + find_contours, Fig. 10")
+        ax.set_xlabel("h")
+        ax.set_ylabel("max |phi_exact(vertex) - offset|")
+        ax.set_title("toolpath vertices: error")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(os.path.join(a.out, "error_vs_h.png"), dpi=110)
+        plt.close(fig)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--bin-dir", required=True, help="directory holding the bench programs")
+    p.add_argument("--out", required=True, help="directory for suite.json, summary.json, plots")
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--smoke", action="store_true")
+    a = p.parse_args()
+    if a.smoke:
+        a.repeats = 1
+    log(f"machine: {machine()}")
+    return Suite(a).run()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
