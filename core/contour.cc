@@ -3,6 +3,7 @@
 #include "core/contour.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -113,6 +114,155 @@ bool ContainsPoint(std::span<const Vec2> polygon, Vec2 p) {
   return inside;
 }
 
+namespace {
+
+// Tracer runs marching squares over padded cells handed to it in row-major
+// order (J, then I), each at most once; cells whose corners are all on one
+// side of the level may be handed or skipped alike. Handing it every
+// crossing cell gives the same vertices, links and loops whatever the other
+// cells were, so the dense scan and the sparse one agree exactly.
+class Tracer {
+ public:
+  Tracer(const Grid& grid, const PaddedField& field, ContourStats* stats)
+      : grid_(grid),
+        field_(field),
+        stats_(stats),
+        cells_x_(int64_t{grid.width} + 1),
+        bottom_(cells_x_ + 1, kNone),
+        top_(cells_x_ + 1, kNone),
+        vertical_(cells_x_ + 2, kNone) {}
+
+  // Cell processes padded cell (I, J) with corner values (shifted by the
+  // level) v[0] at (I, J), v[1] at (I+1, J), v[2] at (I+1, J+1), v[3] at
+  // (I, J+1).
+  void Cell(int64_t I, int64_t J, const double v[4]) {
+    const bool up[4] = {v[0] >= 0.0, v[1] >= 0.0, v[2] >= 0.0, v[3] >= 0.0};
+    const int mask = up[0] | (up[1] << 1) | (up[2] << 2) | (up[3] << 3);
+    if (mask == 0 || mask == 15) return;
+    MoveToRow(J);
+
+    // Corners counter-clockwise: c0 (I, J), c1 (I+1, J), c2 (I+1, J+1),
+    // c3 (I, J+1); edge k runs from corner k to corner k + 1.
+    const int64_t ci[4] = {I, I + 1, I + 1, I};
+    const int64_t cj[4] = {J, J, J + 1, J + 1};
+    uint32_t* slot[4] = {&bottom_[I], &vertical_[I + 1], &top_[I], &vertical_[I]};
+    std::vector<uint32_t>* touched[4] = {&touched_bottom_, &touched_vertical_, &touched_top_,
+                                         &touched_vertical_};
+    const int64_t slot_index[4] = {I, I + 1, I, I};
+    uint32_t edge_vertex[4] = {kNone, kNone, kNone, kNone};
+    for (int k = 0; k < 4; ++k) {
+      const int l = (k + 1) % 4;
+      if (up[k] == up[l]) continue;
+      if (*slot[k] == kNone) {
+        *slot[k] = store_.Add(field_, ci[k], cj[k], v[k], ci[l], cj[l], v[l]);
+        touched[k]->push_back(static_cast<uint32_t>(slot_index[k]));
+      }
+      edge_vertex[k] = *slot[k];
+    }
+
+    // Edge k is a "start" when it runs from an above corner to a below one
+    // (the loop leaves the cell's above part there, with it on the left).
+    auto link = [&](int from_edge, int to_edge) {
+      store_.next[edge_vertex[from_edge]] = edge_vertex[to_edge];
+    };
+    const bool saddle = mask == 5 || mask == 10;
+    if (!saddle) {
+      int start = -1, end = -1;
+      for (int k = 0; k < 4; ++k) {
+        const int l = (k + 1) % 4;
+        if (up[k] && !up[l]) start = k;
+        if (!up[k] && up[l]) end = k;
+      }
+      link(start, end);
+      return;
+    }
+    if (stats_ && stats_->saddle_cells++ == 0) {
+      stats_->first_saddle = field_.Position(I, J) + Vec2{0.5 * grid_.h, 0.5 * grid_.h};
+    }
+    // Asymptotic decider on the shifted values (clamped so the products
+    // stay finite; only the sign of the result matters).
+    double c[4];
+    for (int k = 0; k < 4; ++k) c[k] = std::clamp(v[k], -1e100, 1e100);
+    const double denom = c[0] + c[2] - c[1] - c[3];
+    const double saddle_value =
+        denom != 0.0 ? (c[0] * c[2] - c[1] * c[3]) / denom : 0.25 * (c[0] + c[1] + c[2] + c[3]);
+    const bool above_joined = saddle_value >= 0.0;
+    for (int k = 0; k < 4; ++k) {
+      const int l = (k + 1) % 4;
+      if (!(up[k] && !up[l])) continue;
+      link(k, above_joined ? (k + 1) % 4 : (k + 3) % 4);
+    }
+  }
+
+  // Loops follows next[] around every cycle. Every vertex of a crossing cell
+  // handed in has exactly one successor and one predecessor (its edge's two
+  // cells), so every chain closes when every crossing cell was handed in;
+  // *complete is false when some chain did not.
+  std::vector<ContourLoop> Loops(bool* complete) {
+    if (complete) *complete = true;
+    std::vector<ContourLoop> loops;
+    std::vector<uint8_t> seen(store_.vertices.size(), 0);
+    for (uint32_t first = 0; first < store_.vertices.size(); ++first) {
+      if (seen[first]) continue;
+      ContourLoop loop;
+      uint32_t at = first;
+      while (at != kNone && !seen[at]) {
+        seen[at] = 1;
+        loop.vertices.push_back(store_.vertices[at]);
+        at = store_.next[at];
+      }
+      if (at != first || loop.vertices.size() < 3) {
+        if (complete) *complete = false;
+        continue;
+      }
+      double twice_area = 0.0;
+      const Vec2 o = loop.vertices[0].point;  // shoelace about a vertex: no cancellation
+      for (size_t k = 1; k + 1 < loop.vertices.size(); ++k) {
+        twice_area += Cross(loop.vertices[k].point - o, loop.vertices[k + 1].point - o);
+      }
+      loop.signed_area = 0.5 * twice_area;
+      loops.push_back(std::move(loop));
+    }
+    return loops;
+  }
+
+ private:
+  // MoveToRow makes J the current cell row: the vertex slots of row J's
+  // bottom edges are the previous row's top edges when J follows it, and
+  // empty otherwise; its vertical edges start empty.
+  void MoveToRow(int64_t J) {
+    if (J == row_) return;
+    Clear(bottom_, touched_bottom_);
+    Clear(vertical_, touched_vertical_);
+    if (J == row_ + 1) {
+      std::swap(bottom_, top_);
+      std::swap(touched_bottom_, touched_top_);
+    } else {
+      Clear(top_, touched_top_);
+    }
+    row_ = J;
+  }
+
+  static void Clear(std::vector<uint32_t>& slots, std::vector<uint32_t>& touched) {
+    for (uint32_t i : touched) slots[i] = kNone;
+    touched.clear();
+  }
+
+  const Grid& grid_;
+  const PaddedField& field_;
+  ContourStats* stats_;
+  int64_t cells_x_;
+  VertexStore store_;
+  // Vertex ids of the horizontal edges at the bottom (row J) and top (row
+  // J + 1) of the current cell row, and of its vertical edges; touched_*
+  // list the slots set since they were last cleared.
+  std::vector<uint32_t> bottom_, top_, vertical_;
+  std::vector<uint32_t> touched_bottom_, touched_top_, touched_vertical_;
+  int64_t row_ = -2;
+};
+
+}  // namespace
+
 std::vector<ContourLoop> TraceContours(const Grid& grid, std::span<const double> values,
                                        double level, ContourStats* stats) {
   const PaddedField field(grid, values, level);
@@ -120,100 +270,53 @@ std::vector<ContourLoop> TraceContours(const Grid& grid, std::span<const double>
   // (I, J) for I in [0, width], J in [0, height].
   const int64_t cells_x = int64_t{grid.width} + 1;
   const int64_t cells_y = int64_t{grid.height} + 1;
-
-  VertexStore store;
-  // Vertex ids of the horizontal edges at the bottom (row J) and top (row
-  // J + 1) of the current cell row, and of the vertical edges of row J.
-  std::vector<uint32_t> bottom(cells_x, kNone), top(cells_x, kNone), vertical(cells_x + 1, kNone);
+  Tracer tracer(grid, field, stats);
   std::vector<double> row0(cells_x + 1), row1(cells_x + 1);
   for (int64_t I = 0; I <= cells_x; ++I) row1[I] = field.Value(I, 0);
-
   for (int64_t J = 0; J < cells_y; ++J) {
     std::swap(row0, row1);
     for (int64_t I = 0; I <= cells_x; ++I) row1[I] = field.Value(I, J + 1);
-    std::swap(bottom, top);
-    std::fill(top.begin(), top.end(), kNone);
-    std::fill(vertical.begin(), vertical.end(), kNone);
-
     for (int64_t I = 0; I < cells_x; ++I) {
-      // Corners counter-clockwise: c0 (I, J), c1 (I+1, J), c2 (I+1, J+1),
-      // c3 (I, J+1); edge k runs from corner k to corner k + 1.
       const double v[4] = {row0[I], row0[I + 1], row1[I + 1], row1[I]};
-      const bool up[4] = {v[0] >= 0.0, v[1] >= 0.0, v[2] >= 0.0, v[3] >= 0.0};
-      const int mask = up[0] | (up[1] << 1) | (up[2] << 2) | (up[3] << 3);
-      if (mask == 0 || mask == 15) continue;
+      tracer.Cell(I, J, v);
+    }
+  }
+  return tracer.Loops(nullptr);
+}
 
-      const int64_t ci[4] = {I, I + 1, I + 1, I};
-      const int64_t cj[4] = {J, J, J + 1, J + 1};
-      uint32_t* slot[4] = {&bottom[I], &vertical[I + 1], &top[I], &vertical[I]};
-      uint32_t edge_vertex[4] = {kNone, kNone, kNone, kNone};
-      for (int k = 0; k < 4; ++k) {
-        const int l = (k + 1) % 4;
-        if (up[k] == up[l]) continue;
-        if (*slot[k] == kNone) {
-          *slot[k] = store.Add(field, ci[k], cj[k], v[k], ci[l], cj[l], v[l]);
-        }
-        edge_vertex[k] = *slot[k];
-      }
-
-      // Edge k is a "start" when it runs from an above corner to a below one
-      // (the loop leaves the cell's above part there, with it on the left).
-      auto link = [&](int from_edge, int to_edge) {
-        store.next[edge_vertex[from_edge]] = edge_vertex[to_edge];
-      };
-      const bool saddle = mask == 5 || mask == 10;
-      if (!saddle) {
-        int start = -1, end = -1;
-        for (int k = 0; k < 4; ++k) {
-          const int l = (k + 1) % 4;
-          if (up[k] && !up[l]) start = k;
-          if (!up[k] && up[l]) end = k;
-        }
-        link(start, end);
-        continue;
-      }
-      if (stats && stats->saddle_cells++ == 0) {
-        stats->first_saddle = field.Position(I, J) + Vec2{0.5 * grid.h, 0.5 * grid.h};
-      }
-      // Asymptotic decider on the shifted values (clamped so the products
-      // stay finite; only the sign of the result matters).
-      double c[4];
-      for (int k = 0; k < 4; ++k) c[k] = std::clamp(v[k], -1e100, 1e100);
-      const double denom = c[0] + c[2] - c[1] - c[3];
-      const double saddle_value =
-          denom != 0.0 ? (c[0] * c[2] - c[1] * c[3]) / denom : 0.25 * (c[0] + c[1] + c[2] + c[3]);
-      const bool above_joined = saddle_value >= 0.0;
-      for (int k = 0; k < 4; ++k) {
-        const int l = (k + 1) % 4;
-        if (!(up[k] && !up[l])) continue;
-        link(k, above_joined ? (k + 1) % 4 : (k + 3) % 4);
+std::vector<ContourLoop> TraceContoursNear(const Grid& grid, std::span<const double> values,
+                                           double level, std::span<const uint32_t> nodes,
+                                           ContourStats* stats, bool* complete) {
+  const PaddedField field(grid, values, level);
+  const uint64_t cells_x = uint64_t{grid.width} + 1;
+  const uint64_t cell_count = cells_x * (uint64_t{grid.height} + 1);
+  // One bit per padded cell: the cells with a corner among `nodes`, visited
+  // below in row-major order. Grid node (i, j) is padded node (i+1, j+1), a
+  // corner of padded cells (i..i+1, j..j+1).
+  std::vector<uint64_t> marked((cell_count + 63) / 64, 0);
+  uint64_t first_word = marked.size(), last_word = 0;
+  for (uint32_t n : nodes) {
+    const uint64_t i = n % grid.width, j = n / grid.width;
+    for (uint64_t J = j; J <= j + 1; ++J) {
+      for (uint64_t I = i; I <= i + 1; ++I) {
+        const uint64_t c = J * cells_x + I;
+        marked[c / 64] |= uint64_t{1} << (c % 64);
+        first_word = std::min(first_word, c / 64);
+        last_word = std::max(last_word, c / 64);
       }
     }
   }
-
-  // Follow next[] around every cycle. Every vertex has exactly one successor
-  // and one predecessor (its edge's two cells), so every chain closes.
-  std::vector<ContourLoop> loops;
-  std::vector<uint8_t> seen(store.vertices.size(), 0);
-  for (uint32_t first = 0; first < store.vertices.size(); ++first) {
-    if (seen[first]) continue;
-    ContourLoop loop;
-    uint32_t at = first;
-    while (at != kNone && !seen[at]) {
-      seen[at] = 1;
-      loop.vertices.push_back(store.vertices[at]);
-      at = store.next[at];
+  Tracer tracer(grid, field, stats);
+  for (uint64_t w = first_word; w <= last_word && w < marked.size(); ++w) {
+    for (uint64_t bits = marked[w]; bits != 0; bits &= bits - 1) {
+      const uint64_t c = w * 64 + static_cast<uint64_t>(std::countr_zero(bits));
+      const int64_t I = static_cast<int64_t>(c % cells_x), J = static_cast<int64_t>(c / cells_x);
+      const double v[4] = {field.Value(I, J), field.Value(I + 1, J), field.Value(I + 1, J + 1),
+                           field.Value(I, J + 1)};
+      tracer.Cell(I, J, v);
     }
-    if (at != first || loop.vertices.size() < 3) continue;  // cannot happen; defensive
-    double twice_area = 0.0;
-    const Vec2 o = loop.vertices[0].point;  // shoelace about a vertex: no cancellation
-    for (size_t k = 1; k + 1 < loop.vertices.size(); ++k) {
-      twice_area += Cross(loop.vertices[k].point - o, loop.vertices[k + 1].point - o);
-    }
-    loop.signed_area = 0.5 * twice_area;
-    loops.push_back(std::move(loop));
   }
-  return loops;
+  return tracer.Loops(complete);
 }
 
 }  // namespace pocketing

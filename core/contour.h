@@ -65,6 +65,19 @@ struct ContourStats {
 std::vector<ContourLoop> TraceContours(const Grid& grid, std::span<const double> values,
                                        double level, ContourStats* stats = nullptr);
 
+// TraceContoursNear returns what TraceContours returns (the same loops,
+// vertices and order, bit for bit) provided every cell crossing the level
+// has a corner among `nodes` (grid node indices, any order, repeats
+// allowed), visiting only the cells with a corner among them: its cost
+// grows with nodes.size() and the loops' length, not with the grid (plus
+// one bit per cell of scratch). A crossing cell left out breaks the chains
+// through it; *complete (when given) is then false and the loops must not
+// be used. A loop all of whose cells were left out is simply missing, so
+// the caller must know where the level can be (see toolpath.cc).
+std::vector<ContourLoop> TraceContoursNear(const Grid& grid, std::span<const double> values,
+                                           double level, std::span<const uint32_t> nodes,
+                                           ContourStats* stats = nullptr, bool* complete = nullptr);
+
 // SignedArea returns the shoelace area of a closed polygon (> 0: counter-
 // clockwise).
 double SignedArea(std::span<const Vec2> points);

@@ -11,10 +11,16 @@ namespace pocketing {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr uint32_t kNotInHeap = std::numeric_limits<uint32_t>::max();
 
 // How many nodes are made Alive between two polls of StopRequested.
 constexpr uint64_t kStopPollInterval = 4096;
+
+// The queue's buckets are h/16 wide: a node becomes Alive at most h/16
+// before one of smaller value (see internal/band_queue.h), which moves the
+// point source's mean error by 0.2% of itself and its max error not at all
+// (bench/README.md). The ring covers 4h, more than the band's sqrt(2)·h.
+constexpr double kBucketsPerCell = 16.0;
+constexpr uint32_t kRingBuckets = 64;
 
 // SolveTwoSided solves the first-order upwind update of one stencil with
 // neighbour values a = min over one axis, b = min over the other and spacing
@@ -31,20 +37,27 @@ inline double SolveTwoSided(double a, double b, double hh) {
 }  // namespace
 
 FastMarcher::FastMarcher(const Grid& grid, Scheme scheme, std::span<const Feature> features)
-    : grid_(grid), scheme_(scheme), boundary_features_(features) {
+    : grid_(grid),
+      scheme_(scheme),
+      boundary_features_(features),
+      bucket_width_(grid.h > 0.0 && std::isfinite(grid.h) ? grid.h / kBucketsPerCell : 1.0),
+      queue_(bucket_width_, kRingBuckets) {
   const uint64_t n = grid_.node_count();
-  value_.assign(n, kInf);
-  state_.assign(n, kFar);
-  heap_pos_.assign(n, kNotInHeap);
+  value_ = internal::NodeArray<double>(n);
+  std::fill(value_.data(), value_.data() + n, kInf);
+  state_ = internal::NodeArray<uint8_t>(n);  // zero: kFar
   if (scheme_ == Scheme::kExact) {
-    feature_.assign(n, kNoFeature);
-    feature_t_.assign(n, 0.0f);
+    // Not filled: a Far node's feature is never read (the state says Far),
+    // and finalization writes kNoFeature where the march never came.
+    feature_ = internal::NodeArray<uint32_t>(n);
+    feature_t_ = internal::NodeArray<float>(n);  // zero: 0.0f
   }
 }
 
 void FastMarcher::Seed(uint32_t node, double value, uint32_t feature, double t) {
   if (state_[node] == kAlive && std::abs(value_[node]) <= std::abs(value)) return;
   if (state_[node] != kAlive) seeds_.push_back(node);
+  if (value < 0.0) negative_seeds_.push_back(node);
   state_[node] = kAlive;
   value_[node] = value;
   if (scheme_ == Scheme::kExact) {
@@ -55,11 +68,10 @@ void FastMarcher::Seed(uint32_t node, double value, uint32_t feature, double t) 
 
 void FastMarcher::Start() {
   started_ = true;
-  MarkOutside();
   for (uint32_t node : seeds_) {
     if (value_[node] > 0.0) {
       max_value_ = std::max(max_value_, value_[node]);
-      AliveNeighbourUpdate(node);
+      Expand(node);
     }
   }
   seeds_.clear();
@@ -71,6 +83,8 @@ void FastMarcher::MarkOutside() {
   // eight-neighbourhood the march uses. Initialization's band separates the
   // region from the outside, so this never enters the region; it costs time
   // in proportion to the outside only.
+  if (outside_marked_ || finalized_) return;
+  outside_marked_ = true;
   const uint32_t w = grid_.width;
   const uint32_t hgt = grid_.height;
   std::vector<uint32_t> stack;
@@ -87,13 +101,12 @@ void FastMarcher::MarkOutside() {
         if (state_[n] != kFar) continue;
         state_[n] = kOutside;
         value_[n] = kUnreached;
+        if (scheme_ == Scheme::kExact) feature_[n] = kNoFeature;
         stack.push_back(n);
       }
     }
   };
-  for (uint32_t node : seeds_) {
-    if (value_[node] < 0.0) visit(node);
-  }
+  for (uint32_t node : negative_seeds_) visit(node);
   while (!stack.empty()) {
     const uint32_t node = stack.back();
     stack.pop_back();
@@ -101,157 +114,136 @@ void FastMarcher::MarkOutside() {
   }
 }
 
-double FastMarcher::front() const { return heap_.empty() ? kInf : value_[heap_[0]]; }
+double FastMarcher::front() const { return front_; }
 
 bool FastMarcher::MarchUntil(double limit, const StopRequested& stop) {
   if (!started_) Start();
   uint64_t since_poll = 0;
-  while (!heap_.empty() && value_[heap_[0]] <= limit) {
-    const uint32_t node = PopMin();
+  bool stopped = false;
+  uint32_t node;
+  while (queue_.Next(limit, value_.data(), &node)) {
+    // The second entry of a node pushed twice comes out after it is Alive.
+    if (state_[node] != kTrial) continue;
+    const double value = value_[node];
     state_[node] = kAlive;
     ++marched_;
-    max_value_ = std::max(max_value_, value_[node]);
-    AliveNeighbourUpdate(node);
+    max_value_ = std::max(max_value_, value);
+    if (alive_log_ != nullptr && value >= alive_log_from_) alive_log_->push_back(node);
+    Expand(node);
     if (++since_poll == kStopPollInterval) {
       since_poll = 0;
-      if (stop && stop()) return false;
+      if (stop && stop()) {
+        stopped = true;
+        break;
+      }
     }
   }
-  if (heap_.empty() && !finalized_) {
-    // Whatever is still Far was never reached: outside the region.
+  front_ = queue_.MinKey(value_.data(), [this](uint32_t n) { return state_[n] == kTrial; });
+  if (stopped) return false;
+  if (!(front_ < kInf) && !finalized_) {
+    // The band is empty: whatever is still Far was never reached, it is
+    // outside the region.
     finalized_ = true;
-    for (size_t i = 0; i < value_.size(); ++i) {
-      if (state_[i] == kFar) value_[i] = kUnreached;
+    queue_ = internal::BandQueue(bucket_width_, kRingBuckets);
+    negative_seeds_ = {};
+    const uint64_t n = grid_.node_count();
+    for (uint64_t i = 0; i < n; ++i) {
+      if (state_[i] != kFar) continue;
+      value_[i] = kUnreached;
+      if (scheme_ == Scheme::kExact) feature_[i] = kNoFeature;
     }
   }
   return true;
 }
 
-void FastMarcher::AliveNeighbourUpdate(uint32_t node) {
+double FastMarcher::AxisSolution(uint32_t node, uint32_t i, uint32_t j) const {
   const uint32_t w = grid_.width;
-  const uint32_t i = node % w;
-  const uint32_t j = node / w;
-  const bool has_w = i > 0, has_e = i + 1 < w, has_s = j > 0, has_n = j + 1 < grid_.height;
-  uint32_t neighbours[8];
-  int count = 0;
-  if (has_w) neighbours[count++] = node - 1;
-  if (has_e) neighbours[count++] = node + 1;
-  if (has_s) neighbours[count++] = node - w;
-  if (has_n) neighbours[count++] = node + w;
-  if (scheme_ != Scheme::kAxis) {
-    if (has_w && has_s) neighbours[count++] = node - w - 1;
-    if (has_e && has_s) neighbours[count++] = node - w + 1;
-    if (has_w && has_n) neighbours[count++] = node + w - 1;
-    if (has_e && has_n) neighbours[count++] = node + w + 1;
-  }
-  for (int k = 0; k < count; ++k) {
-    const uint32_t n = neighbours[k];
-    if (state_[n] >= kAlive) continue;  // Alive or outside
-    if (scheme_ == Scheme::kExact) {
-      ExactUpdate(node, n);
-    } else {
-      const double t = EikonalUpdate(n);
-      if (t < value_[n]) PushOrDecrease(n, t);
-    }
-  }
+  const double we =
+      std::min(i > 0 ? AliveValue(node - 1) : kInf, i + 1 < w ? AliveValue(node + 1) : kInf);
+  const double sn = std::min(j > 0 ? AliveValue(node - w) : kInf,
+                             j + 1 < grid_.height ? AliveValue(node + w) : kInf);
+  return SolveTwoSided(we, sn, grid_.h);
 }
 
-double FastMarcher::EikonalUpdate(uint32_t node) const {
+double FastMarcher::DiagonalSolution(uint32_t node, uint32_t i, uint32_t j) const {
+  const uint32_t w = grid_.width;
+  const bool has_w = i > 0, has_e = i + 1 < w, has_s = j > 0, has_n = j + 1 < grid_.height;
+  const double sw_ne = std::min(has_w && has_s ? AliveValue(node - w - 1) : kInf,
+                                has_e && has_n ? AliveValue(node + w + 1) : kInf);
+  const double se_nw = std::min(has_e && has_s ? AliveValue(node - w + 1) : kInf,
+                                has_w && has_n ? AliveValue(node + w - 1) : kInf);
+  return SolveTwoSided(sw_ne, se_nw, std::sqrt(2.0) * grid_.h);
+}
+
+void FastMarcher::Expand(uint32_t node) {
   const uint32_t w = grid_.width;
   const uint32_t i = node % w;
   const uint32_t j = node / w;
   const bool has_w = i > 0, has_e = i + 1 < w, has_s = j > 0, has_n = j + 1 < grid_.height;
-  auto alive = [&](bool exists, uint32_t n) {
-    return exists && state_[n] == kAlive ? value_[n] : kInf;
+  // Neighbours in a fixed order: W, E, S, N, then SW, SE, NW, NE.
+  struct Neighbour {
+    uint32_t node, i, j;
   };
-  const double h = grid_.h;
-  double t = SolveTwoSided(std::min(alive(has_w, node - 1), alive(has_e, node + 1)),
-                           std::min(alive(has_s, node - w), alive(has_n, node + w)), h);
-  if (scheme_ == Scheme::kMultiStencil) {
-    const double diag = SolveTwoSided(
-        std::min(alive(has_w && has_s, node - w - 1), alive(has_e && has_n, node + w + 1)),
-        std::min(alive(has_e && has_s, node - w + 1), alive(has_w && has_n, node + w - 1)),
-        std::sqrt(2.0) * h);
-    t = std::min(t, diag);
+  Neighbour nb[8];
+  int axis = 0;
+  if (has_w) nb[axis++] = {node - 1, i - 1, j};
+  if (has_e) nb[axis++] = {node + 1, i + 1, j};
+  if (has_s) nb[axis++] = {node - w, i, j - 1};
+  if (has_n) nb[axis++] = {node + w, i, j + 1};
+  int count = axis;
+  if (scheme_ != Scheme::kAxis) {
+    if (has_w && has_s) nb[count++] = {node - w - 1, i - 1, j - 1};
+    if (has_e && has_s) nb[count++] = {node - w + 1, i + 1, j - 1};
+    if (has_w && has_n) nb[count++] = {node + w - 1, i - 1, j + 1};
+    if (has_e && has_n) nb[count++] = {node + w + 1, i + 1, j + 1};
   }
-  return t;
-}
-
-void FastMarcher::ExactUpdate(uint32_t from, uint32_t to) {
-  const uint32_t f = feature_[from];
-  if (f == kNoFeature || feature_[to] == f) return;
-  const CurvePoint cp =
-      ClosestPointNear(boundary_features_[f], grid_.PositionOf(to), feature_t_[from]);
-  if (cp.distance < value_[to]) {
-    feature_[to] = f;
-    feature_t_[to] = static_cast<float>(cp.parameter);
-    PushOrDecrease(to, cp.distance);
-  }
-}
-
-void FastMarcher::PushOrDecrease(uint32_t node, double value) {
-  value_[node] = value;
-  if (state_[node] == kTrial) {
-    SiftUp(heap_pos_[node]);
+  if (scheme_ == Scheme::kExact) {
+    const uint32_t f = feature_[node];
+    if (f == kNoFeature) return;
+    for (int k = 0; k < count; ++k) {
+      const Neighbour& n = nb[k];
+      // A neighbour that carries f already has its distance to f.
+      const uint8_t state = state_[n.node];
+      if (state >= kAlive || (state == kTrial && feature_[n.node] == f)) continue;
+      ExactUpdate(node, n.node, n.i, n.j, state);
+    }
     return;
   }
-  state_[node] = kTrial;
-  heap_pos_[node] = static_cast<uint32_t>(heap_.size());
-  heap_.push_back(node);
-  SiftUp(heap_pos_[node]);
+  const bool multi = scheme_ == Scheme::kMultiStencil;
+  for (int k = 0; k < count; ++k) {
+    const Neighbour& n = nb[k];
+    const uint8_t state = state_[n.node];
+    if (state >= kAlive) continue;  // Alive or outside
+    // Only the stencil `node` belongs to has changed, unless n has never
+    // been solved (its first solution must see every Alive neighbour,
+    // seeds that never expand included).
+    const bool first = state == kFar;
+    double t;
+    if (k < axis) {
+      t = AxisSolution(n.node, n.i, n.j);
+      if (multi && first) t = std::min(t, DiagonalSolution(n.node, n.i, n.j));
+    } else {
+      const double diagonal = DiagonalSolution(n.node, n.i, n.j);
+      t = first ? std::min(AxisSolution(n.node, n.i, n.j), diagonal) : diagonal;
+    }
+    Offer(n.node, t);
+  }
 }
 
-uint32_t FastMarcher::PopMin() {
-  const uint32_t top = heap_[0];
-  heap_pos_[top] = kNotInHeap;
-  const uint32_t last = heap_.back();
-  heap_.pop_back();
-  if (!heap_.empty()) {
-    heap_[0] = last;
-    heap_pos_[last] = 0;
-    SiftDown(0);
+void FastMarcher::ExactUpdate(uint32_t from, uint32_t to, uint32_t i, uint32_t j, uint8_t state) {
+  const uint32_t f = feature_[from];
+  const CurvePoint cp =
+      ClosestPointNear(boundary_features_[f], grid_.Position(i, j), feature_t_[from]);
+  if (state == kFar || cp.distance < value_[to]) {
+    feature_[to] = f;
+    feature_t_[to] = static_cast<float>(cp.parameter);
+    Offer(to, cp.distance);
   }
-  return top;
-}
-
-void FastMarcher::SiftUp(uint32_t pos) {
-  const uint32_t node = heap_[pos];
-  const double v = value_[node];
-  while (pos > 0) {
-    const uint32_t parent = (pos - 1) / 2;
-    const uint32_t pn = heap_[parent];
-    if (value_[pn] <= v) break;
-    heap_[pos] = pn;
-    heap_pos_[pn] = pos;
-    pos = parent;
-  }
-  heap_[pos] = node;
-  heap_pos_[node] = pos;
-}
-
-void FastMarcher::SiftDown(uint32_t pos) {
-  const uint32_t size = static_cast<uint32_t>(heap_.size());
-  const uint32_t node = heap_[pos];
-  const double v = value_[node];
-  while (true) {
-    uint32_t child = 2 * pos + 1;
-    if (child >= size) break;
-    if (child + 1 < size && value_[heap_[child + 1]] < value_[heap_[child]]) ++child;
-    const uint32_t cn = heap_[child];
-    if (value_[cn] >= v) break;
-    heap_[pos] = cn;
-    heap_pos_[cn] = pos;
-    pos = child;
-  }
-  heap_[pos] = node;
-  heap_pos_[node] = pos;
 }
 
 uint64_t FastMarcher::MemoryBytes() const {
-  return value_.capacity() * sizeof(double) + state_.capacity() +
-         feature_.capacity() * sizeof(uint32_t) + feature_t_.capacity() * sizeof(float) +
-         heap_pos_.capacity() * sizeof(uint32_t) + heap_.capacity() * sizeof(uint32_t) +
-         seeds_.capacity() * sizeof(uint32_t);
+  return value_.bytes() + state_.bytes() + feature_.bytes() + feature_t_.bytes() +
+         queue_.MemoryBytes() + (seeds_.capacity() + negative_seeds_.capacity()) * sizeof(uint32_t);
 }
 
 }  // namespace pocketing

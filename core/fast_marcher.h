@@ -4,15 +4,16 @@
 // |grad phi| = 1 on a grid, seeded by initialization.h.
 //
 // Nodes are Alive (final), Trial (in the narrow band, a tentative value in the
-// heap) or Far. Seeds are Alive from the start. The march repeatedly makes the
-// smallest Trial node Alive and updates its not-yet-Alive neighbours, so
-// nodes become Alive in increasing order of phi. Only nodes with phi > 0 (the
-// machining region) are ever marched: a seed with phi <= 0 is Alive but never
-// updates a neighbour, and initialization guarantees (see there) that no
-// region node is adjacent to an outside node except through seeds. Before
-// the march starts, every node connected to a negative seed through non-seed
-// nodes is marked kUnreached, so that a level contoured mid-march sees the
-// outside as outside.
+// queue) or Far. Seeds are Alive from the start. The march repeatedly makes
+// the next Trial node Alive and updates its not-yet-Alive neighbours, so
+// nodes become Alive in increasing order of phi (up to the queue's
+// untidiness, below). Only nodes with phi > 0 (the machining region) are
+// ever marched: a seed with phi <= 0 is Alive but never updates a neighbour,
+// and initialization guarantees (see there) that no region node is adjacent
+// to an outside node except through seeds, so the march never leaves the
+// region. The outside is therefore not marked up front: its nodes stay Far
+// (phi +inf) until the march ends and makes every Far node kUnreached, or
+// until MarkOutside() marks them on request.
 //
 // The update of a Trial node n with spacing h, from its Alive neighbours:
 //   kAxis (Eq. 4):      a = min(W, E), b = min(S, N);
@@ -27,6 +28,24 @@
 //                       minimised over m (closest-point propagation, Tsai 2002).
 //                       T is then the distance to an actual boundary point,
 //                       never below the true distance.
+//
+// Order. The band is an untidy bucket queue (internal/band_queue.h): buckets
+// of width h/16 in increasing order, first in first out within a bucket, so a
+// node may become Alive up to h/16 before a Trial node of smaller value. That
+// is the only departure from Sethian's exact order; it costs the point
+// source's multi-stencil mean error 0.2% of itself (max error unchanged, see
+// bench/README.md) and nothing for kExact, whose values are distances to
+// actual boundary points whatever the order. In exchange every queue
+// operation is O(1) and the march sweeps its front in space, which is what
+// makes it fast on large grids.
+//
+// Work. When node m becomes Alive, a neighbour n re-solves only the stencil m
+// belongs to (n's first update solves both, so that seeds, which never
+// expand, are seen): the other stencil's Alive set has not changed since n
+// last solved it, and n's tentative value already holds that solution.
+// kExact measures the distance to f(m) only when n does not carry f(m)
+// already. Memory: 9 bytes per node (a double and a state byte), 17 for
+// kExact (plus a feature index and a float parameter), and the band.
 
 #ifndef POCKETING_CORE_FAST_MARCHER_H_
 #define POCKETING_CORE_FAST_MARCHER_H_
@@ -38,6 +57,8 @@
 
 #include "core/geometry.h"
 #include "core/grid.h"
+#include "core/internal/band_queue.h"
+#include "core/internal/node_array.h"
 #include "core/toolpath.h"
 
 namespace pocketing {
@@ -72,11 +93,23 @@ class FastMarcher {
   bool MarchUntil(double limit, const StopRequested& stop = nullptr);
 
   // front returns the smallest tentative value in the narrow band, +inf when
-  // the band is empty. Every node not yet Alive will end with phi >= front().
+  // the band is empty. Every node not yet Alive will end with phi >= front()
+  // (for kExact, within one diagonal below it: a closest point can be nearer
+  // to a node than to the neighbour that passed it on).
   double front() const;
 
+  // MarkOutside sets every node connected to a negative seed through Far
+  // nodes (over the eight-neighbourhood) to kUnreached now, so that a field
+  // read mid-march sees the outside as outside. Idempotent; costs time in
+  // proportion to the outside.
+  void MarkOutside();
+
+  // reached reports whether the march has come to `node` yet: a seed, a
+  // Trial or an Alive node, or one marked outside.
+  bool reached(uint32_t node) const { return state_[node] != kFar; }
+
   // done reports whether every reachable node is Alive.
-  bool done() const { return started_ && heap_.empty(); }
+  bool done() const { return finalized_; }
 
   // max_value returns the largest phi of any Alive node so far.
   double max_value() const { return max_value_; }
@@ -88,43 +121,69 @@ class FastMarcher {
   const Grid& grid() const { return grid_; }
   Scheme scheme() const { return scheme_; }
 
-  // values returns phi per node (kUnreached where never reached, +inf for a
-  // Trial/Far node not yet final).
-  std::span<const double> values() const { return value_; }
+  // values returns phi per node: final for Alive nodes, the tentative value
+  // for Trial nodes, +inf for Far ones; once done(), kUnreached wherever the
+  // march never came.
+  std::span<const double> values() const { return value_.span(); }
 
   // features and feature_params return, per node, the boundary feature that
   // gave its value and that feature's parameter of the closest point (kExact
-  // only; empty spans otherwise). Parameters are stored as float: they seed
+  // only; empty spans otherwise). Unspecified for a node not reached() until
+  // done() (then kNoFeature). Parameters are stored as float: they seed
   // Newton-Raphson, they are not the result (values are computed in double).
-  std::span<const uint32_t> features() const { return feature_; }
-  std::span<const float> feature_params() const { return feature_t_; }
+  std::span<const uint32_t> features() const { return feature_.span(); }
+  std::span<const float> feature_params() const { return feature_t_.span(); }
 
-  // MemoryBytes returns the bytes the marcher holds (arrays and heap).
+  // MemoryBytes returns the bytes the marcher holds (arrays and queue).
   uint64_t MemoryBytes() const;
+
+  // LogAliveFrom makes every later MarchUntil append to `*log` each node it
+  // makes Alive whose phi is >= `from`, in the order they become Alive;
+  // nullptr stops logging. The toolpath uses it to find the grid cells near a
+  // level without scanning the grid. `log` must outlive the logging.
+  void LogAliveFrom(std::vector<uint32_t>* log, double from) {
+    alive_log_ = log;
+    alive_log_from_ = from;
+  }
 
  private:
   enum State : uint8_t { kFar = 0, kTrial = 1, kAlive = 2, kOutside = 3 };
 
   void Start();
-  void MarkOutside();
-  void AliveNeighbourUpdate(uint32_t node);
-  double EikonalUpdate(uint32_t node) const;
-  void ExactUpdate(uint32_t from, uint32_t to);
-  void PushOrDecrease(uint32_t node, double value);
-  uint32_t PopMin();
-  void SiftUp(uint32_t pos);
-  void SiftDown(uint32_t pos);
+  // Expand updates the neighbours of `node`, which has just become Alive.
+  void Expand(uint32_t node);
+  // AliveValue returns phi of an Alive node, +inf for any other.
+  double AliveValue(uint32_t node) const {
+    return state_[node] == kAlive ? value_[node] : std::numeric_limits<double>::infinity();
+  }
+  // AxisSolution and DiagonalSolution solve one stencil at node (i, j).
+  double AxisSolution(uint32_t node, uint32_t i, uint32_t j) const;
+  double DiagonalSolution(uint32_t node, uint32_t i, uint32_t j) const;
+  // Offer lowers the tentative value of a not-yet-Alive node to t when t is
+  // smaller, queueing it.
+  void Offer(uint32_t node, double t) {
+    if (!(t < value_[node])) return;  // +inf for a Far node
+    state_[node] = kTrial;
+    value_[node] = t;
+    queue_.Push(t, node);
+  }
+  void ExactUpdate(uint32_t from, uint32_t to, uint32_t i, uint32_t j, uint8_t state);
 
   Grid grid_;
   Scheme scheme_;
   std::span<const Feature> boundary_features_;
-  std::vector<double> value_;
-  std::vector<uint8_t> state_;
-  std::vector<uint32_t> feature_;
-  std::vector<float> feature_t_;
-  std::vector<uint32_t> heap_pos_;  // position in heap_, per node
-  std::vector<uint32_t> heap_;      // node indices, a binary min-heap on value_
+  internal::NodeArray<double> value_;
+  internal::NodeArray<uint8_t> state_;
+  internal::NodeArray<uint32_t> feature_;
+  internal::NodeArray<float> feature_t_;
+  double bucket_width_;
+  internal::BandQueue queue_;
   std::vector<uint32_t> seeds_;
+  std::vector<uint32_t> negative_seeds_;
+  bool outside_marked_ = false;
+  std::vector<uint32_t>* alive_log_ = nullptr;
+  double alive_log_from_ = 0.0;
+  double front_ = std::numeric_limits<double>::infinity();
   bool started_ = false;
   bool finalized_ = false;
   double max_value_ = 0.0;

@@ -3,11 +3,22 @@
 #include "core/initialization.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <thread>
+#include <vector>
 
 #include "core/geometry.h"
 
 namespace pocketing {
+
+namespace {
+
+// Below this many nodes the distances are computed on the calling thread
+// alone: a thread costs more to start than a few thousand queries.
+constexpr size_t kNodesPerThread = 16384;
+
+}  // namespace
 
 std::vector<InitialNode> InitializeNearBoundary(const Boundary& boundary, const Grid& grid,
                                                 double sample_ratio) {
@@ -16,8 +27,11 @@ std::vector<InitialNode> InitializeNearBoundary(const Boundary& boundary, const 
   const int64_t w = grid.width;
   const int64_t hgt = grid.height;
 
-  // Mark the 3x3 block around the node nearest each sample.
-  std::vector<uint32_t> marked;
+  // Mark the 3x3 block around the node nearest each sample, one bit per
+  // node; reading the bits in order gives the nodes in increasing index,
+  // each once.
+  std::vector<uint64_t> marked((static_cast<uint64_t>(w) * hgt + 63) / 64, 0);
+  uint64_t first_word = marked.size(), last_word = 0;
   for (const Feature& feature : boundary.features()) {
     for (double t : SampleParameters(feature, ds)) {
       const Vec2 p = PointAt(feature, t);
@@ -28,22 +42,48 @@ std::vector<InitialNode> InitializeNearBoundary(const Boundary& boundary, const 
           const int64_t i = ci + di;
           const int64_t j = cj + dj;
           if (i < 0 || j < 0 || i >= w || j >= hgt) continue;
-          marked.push_back(static_cast<uint32_t>(j * w + i));
+          const uint64_t n = static_cast<uint64_t>(j * w + i);
+          marked[n / 64] |= uint64_t{1} << (n % 64);
+          first_word = std::min(first_word, n / 64);
+          last_word = std::max(last_word, n / 64);
         }
       }
     }
   }
-  std::sort(marked.begin(), marked.end());
-  marked.erase(std::unique(marked.begin(), marked.end()), marked.end());
-
   std::vector<InitialNode> nodes;
-  nodes.reserve(marked.size());
-  for (uint32_t node : marked) {
-    const Vec2 q = grid.PositionOf(node);
-    const BoundaryPoint at = boundary.Nearest(q);
-    const double value = at.distance > 0.0 ? boundary.Side(q, at) * at.distance : 0.0;
-    nodes.push_back({node, value, at.feature, at.t});
+  for (uint64_t k = first_word; k <= last_word && k < marked.size(); ++k) {
+    for (uint64_t bits = marked[k]; bits != 0; bits &= bits - 1) {
+      nodes.push_back({static_cast<uint32_t>(k * 64 + std::countr_zero(bits)), 0.0, 0, 0.0});
+    }
   }
+  marked = {};
+
+  // Each node's distance is independent of the others': large bands are
+  // split between threads (the result does not depend on how).
+  auto measure = [&](size_t begin, size_t end) {
+    for (size_t k = begin; k < end; ++k) {
+      InitialNode& n = nodes[k];
+      const Vec2 q = grid.PositionOf(n.node);
+      const BoundaryPoint at = boundary.Nearest(q);
+      n.value = at.distance > 0.0 ? boundary.Side(q, at) * at.distance : 0.0;
+      n.feature = at.feature;
+      n.t = at.t;
+    }
+  };
+  const size_t threads = std::min<size_t>({std::max(1u, std::thread::hardware_concurrency()), 4,
+                                           std::max<size_t>(1, nodes.size() / kNodesPerThread)});
+  if (threads <= 1) {
+    measure(0, nodes.size());
+    return nodes;
+  }
+  std::vector<std::thread> helpers;
+  const size_t chunk = (nodes.size() + threads - 1) / threads;
+  for (size_t t = 1; t < threads; ++t) {
+    helpers.emplace_back(measure, std::min(nodes.size(), t * chunk),
+                         std::min(nodes.size(), (t + 1) * chunk));
+  }
+  measure(0, std::min(nodes.size(), chunk));
+  for (std::thread& t : helpers) t.join();
   return nodes;
 }
 

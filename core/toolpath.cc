@@ -7,7 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
-#include <unordered_map>
+#include <span>
 #include <utility>
 
 #include "absl/status/status.h"
@@ -143,18 +143,21 @@ std::string TopologyDoubt(const std::vector<ContourLoop>& loops, const ContourSt
     return absl::StrCat("the level pinches within a grid cell near (", stats.first_saddle.x, ", ",
                         stats.first_saddle.y, "); ", stats.saddle_cells, " such cells");
   }
+  // Every vertex goes into a bucket of a 2h lattice; pairs closer than 2h
+  // are then in the same or in adjacent buckets. The buckets are an
+  // open-addressed table of linked lists (no allocation per bucket), and
+  // each pair of buckets is visited once.
   struct Entry {
     uint32_t loop;
-    double s;  // arc length along the loop
+    uint32_t next;  // the next entry of the same bucket, or kEnd
+    double s;       // arc length along the loop
     Vec2 p;
+    int64_t i, j;  // the bucket
   };
+  constexpr uint32_t kEnd = std::numeric_limits<uint32_t>::max();
   const double cell = 2.0 * h;
-  std::unordered_map<uint64_t, std::vector<Entry>> buckets;
-  auto key = [cell](Vec2 p) {
-    const auto i = static_cast<int64_t>(std::floor(p.x / cell));
-    const auto j = static_cast<int64_t>(std::floor(p.y / cell));
-    return (static_cast<uint64_t>(i) << 32) ^ static_cast<uint64_t>(j & 0xffffffff);
-  };
+  const double near2 = cell * cell;
+  std::vector<Entry> entries;
   std::vector<double> perimeter(loops.size(), 0.0);
   for (uint32_t l = 0; l < loops.size(); ++l) {
     const auto& v = loops[l].vertices;
@@ -162,38 +165,86 @@ std::string TopologyDoubt(const std::vector<ContourLoop>& loops, const ContourSt
     double s = 0.0;
     for (size_t k = 0; k < v.size(); ++k) {
       box.Extend(v[k].point);
-      buckets[key(v[k].point)].push_back({l, s, v[k].point});
-      s += Distance(v[k].point, v[(k + 1) % v.size()].point);
+      entries.push_back({l, kEnd, s, v[k].point,
+                         static_cast<int64_t>(std::floor(v[k].point.x / cell)),
+                         static_cast<int64_t>(std::floor(v[k].point.y / cell))});
+      s += std::sqrt(SquaredNorm(v[k].point - v[(k + 1) % v.size()].point));
     }
     perimeter[l] = s;
     if (std::max(box.width(), box.height()) < 2.0 * h) {
       return absl::StrCat("a loop smaller than 2h near (", box.min.x, ", ", box.min.y, ")");
     }
   }
-  for (const auto& [k, entries] : buckets) {
-    for (const Entry& a : entries) {
-      const auto i = static_cast<int64_t>(std::floor(a.p.x / cell));
-      const auto j = static_cast<int64_t>(std::floor(a.p.y / cell));
-      for (int64_t dj = -1; dj <= 1; ++dj) {
-        for (int64_t di = -1; di <= 1; ++di) {
-          const uint64_t nk =
-              (static_cast<uint64_t>(i + di) << 32) ^ static_cast<uint64_t>((j + dj) & 0xffffffff);
-          const auto it = buckets.find(nk);
-          if (it == buckets.end()) continue;
-          for (const Entry& b : it->second) {
-            if (Distance(a.p, b.p) >= 2.0 * h) continue;
-            if (a.loop == b.loop) {
-              const double along = std::abs(a.s - b.s);
-              if (std::min(along, perimeter[a.loop] - along) <= 4.0 * h + 2.0 * h) continue;
-            }
-            return absl::StrCat("the level's loops come within 2h of each other near (", a.p.x,
-                                ", ", a.p.y, ")");
-          }
+  if (entries.empty()) return "";
+  size_t capacity = 16;
+  while (capacity < 2 * entries.size()) capacity *= 2;
+  struct Slot {
+    int64_t i = 0, j = 0;
+    uint32_t head = kEnd;
+  };
+  std::vector<Slot> table(capacity);
+  auto slot_of = [&](int64_t i, int64_t j) -> Slot& {
+    uint64_t hash = static_cast<uint64_t>(i) * 0x9E3779B97F4A7C15ull ^
+                    static_cast<uint64_t>(j) * 0xC2B2AE3D27D4EB4Full;
+    size_t at = (hash ^ (hash >> 29)) & (capacity - 1);
+    while (table[at].head != kEnd && (table[at].i != i || table[at].j != j)) {
+      at = (at + 1) & (capacity - 1);
+    }
+    return table[at];
+  };
+  for (uint32_t e = 0; e < entries.size(); ++e) {
+    Slot& slot = slot_of(entries[e].i, entries[e].j);
+    slot.i = entries[e].i;
+    slot.j = entries[e].j;
+    entries[e].next = slot.head;
+    slot.head = e;
+  }
+  // A pair is a doubt unless it is two vertices of one loop close along it.
+  auto doubt = [&](const Entry& a, const Entry& b) {
+    if (SquaredNorm(a.p - b.p) >= near2) return false;
+    if (a.loop != b.loop) return true;
+    const double along = std::abs(a.s - b.s);
+    return std::min(along, perimeter[a.loop] - along) > 4.0 * h + 2.0 * h;
+  };
+  // Buckets (di, dj) with dj > 0, or dj == 0 and di > 0: each unordered pair
+  // of adjacent buckets once; pairs within a bucket once by order in it.
+  constexpr int kHalf[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
+  for (const Entry& a : entries) {
+    for (uint32_t b = a.next; b != kEnd; b = entries[b].next) {
+      if (doubt(a, entries[b])) {
+        return absl::StrCat("the level's loops come within 2h of each other near (", a.p.x, ", ",
+                            a.p.y, ")");
+      }
+    }
+    for (const auto& d : kHalf) {
+      const Slot& other = slot_of(a.i + d[0], a.j + d[1]);
+      for (uint32_t b = other.head; b != kEnd; b = entries[b].next) {
+        if (doubt(a, entries[b])) {
+          return absl::StrCat("the level's loops come within 2h of each other near (", a.p.x, ", ",
+                              a.p.y, ")");
         }
       }
     }
   }
   return "";
+}
+
+// BorderReaches reports whether a node on the grid's border that the march
+// has reached is at or above `level`.
+bool BorderReaches(const FastMarcher& marcher, double level) {
+  const Grid& grid = marcher.grid();
+  const std::span<const double> values = marcher.values();
+  const uint64_t w = grid.width, h = grid.height;
+  auto reaches = [&](uint64_t n) {
+    return marcher.reached(static_cast<uint32_t>(n)) && values[n] >= level;
+  };
+  for (uint64_t i = 0; i < w; ++i) {
+    if (reaches(i) || reaches((h - 1) * w + i)) return true;
+  }
+  for (uint64_t j = 0; j < h; ++j) {
+    if (reaches(j * w) || reaches(j * w + w - 1)) return true;
+  }
+  return false;
 }
 
 }  // namespace
@@ -237,11 +288,21 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
   summary.grid = grid;
 
   const Clock::time_point init_start = Clock::now();
-  const std::vector<InitialNode> initial =
+  std::vector<InitialNode> initial =
       InitializeNearBoundary(boundary, grid, options.boundary_sample_ratio);
   FastMarcher marcher(grid, options.scheme, boundary.features());
-  for (const InitialNode& n : initial) marcher.Seed(n.node, n.value, n.feature, n.t);
+  // The positive seeds, for finding the cells of levels near the boundary.
+  std::vector<uint32_t> positive_seeds;
+  double largest_seed = 0.0;
+  for (const InitialNode& n : initial) {
+    marcher.Seed(n.node, n.value, n.feature, n.t);
+    if (n.value > 0.0) {
+      positive_seeds.push_back(n.node);
+      largest_seed = std::max(largest_seed, n.value);
+    }
+  }
   summary.initialized_nodes = initial.size();
+  initial = {};
   summary.initialize_seconds = SecondsSince(init_start);
 
   std::unique_ptr<OffsetProjector> projector;
@@ -254,12 +315,27 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
   // Alive: marching to L + sqrt(2)·h (with 5% to spare) guarantees it, since
   // neighbouring values differ by at most sqrt(2)·h.
   const double margin = 1.05 * std::sqrt(2.0) * grid.h;
+  // Cells near a level. A cell crossing level L has an edge from a node
+  // below L to one at or above it, and a node's value exceeds that of the
+  // edge neighbour it was updated from by at most h (the one-sided axis
+  // update; for kExact the distance to the neighbour's own closest point).
+  // So one of the two is within `window` = 2h of L, or is a seed (which
+  // never updates from a neighbour): the Alive nodes with phi in
+  // [L - window, L + margin] and the positive seeds above L - window have a
+  // corner in every crossing cell, and TraceContoursNear visits only their
+  // cells. The grid border is the exception (the padding ring outside it
+  // is below every level): when a border node is at or above L the whole
+  // grid is traced.
+  const double window = 2.0 * grid.h;
+  std::vector<uint32_t> alive_log, near_nodes;
   std::vector<Contour> previous;
   OuterIndex previous_outers;
   for (uint32_t k = 0; options.max_levels == 0 || k < options.max_levels; ++k) {
     const double offset = options.tool_radius + k * options.stepover;
     const Clock::time_point march_start = Clock::now();
+    marcher.LogAliveFrom(&alive_log, offset - window);
     const bool marched = marcher.MarchUntil(offset + margin, stop);
+    marcher.LogAliveFrom(nullptr, 0.0);
     summary.march_seconds += SecondsSince(march_start);
     if (!marched || (stop && stop())) return absl::CancelledError("stopped while marching");
     if (marcher.done() && !(marcher.max_value() > offset)) break;  // no node beyond the level
@@ -269,8 +345,32 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
     level.index = k;
     level.offset = offset;
     ContourStats contour_stats;
-    const std::vector<ContourLoop> loops =
-        TraceContours(grid, marcher.values(), offset, &contour_stats);
+    const std::span<const double> values = marcher.values();
+    std::erase_if(near_nodes, [&](uint32_t n) { return values[n] < offset - window; });
+    near_nodes.insert(near_nodes.end(), alive_log.begin(), alive_log.end());
+    alive_log.clear();
+    std::vector<uint32_t> seeds_near;
+    if (offset - window <= largest_seed) {
+      for (uint32_t n : positive_seeds) {
+        if (values[n] >= offset - window) seeds_near.push_back(n);
+      }
+    }
+    bool complete = !BorderReaches(marcher, offset);
+    std::vector<ContourLoop> loops;
+    if (complete) {
+      std::span<const uint32_t> nodes = near_nodes;
+      if (!seeds_near.empty()) {
+        seeds_near.insert(seeds_near.end(), near_nodes.begin(), near_nodes.end());
+        nodes = seeds_near;
+      }
+      loops = TraceContoursNear(grid, values, offset, nodes, &contour_stats, &complete);
+    }
+    if (!complete) {
+      // The whole grid, with the outside marked (the march leaves it Far).
+      marcher.MarkOutside();
+      contour_stats = ContourStats{};
+      loops = TraceContours(grid, values, offset, &contour_stats);
+    }
     for (const ContourLoop& loop : loops) {
       Contour contour;
       if (projector) {

@@ -3,6 +3,7 @@
 #include "tests/testing/fixtures.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -143,8 +144,18 @@ Vec2 ManyIslandsCentre(int i, int j) {
 }
 
 Vec2 ManyIslandsVertex(Vec2 centre, int k) {
-  const double a = 2.0 * std::numbers::pi * (k % kManyIslandsChords) / kManyIslandsChords;
-  return {centre.x + kManyIslandsRadius * std::cos(a), centre.y + kManyIslandsRadius * std::sin(a)};
+  // The unit vectors, computed once: the benchmarks evaluate the distance
+  // at every output vertex.
+  static const std::array<Vec2, kManyIslandsChords> unit = [] {
+    std::array<Vec2, kManyIslandsChords> u;
+    for (int i = 0; i < kManyIslandsChords; ++i) {
+      const double a = 2.0 * std::numbers::pi * i / kManyIslandsChords;
+      u[i] = {std::cos(a), std::sin(a)};
+    }
+    return u;
+  }();
+  const Vec2 d = unit[k % kManyIslandsChords];
+  return {centre.x + kManyIslandsRadius * d.x, centre.y + kManyIslandsRadius * d.y};
 }
 
 // Signed distance from p to the island about `centre` (negative inside).
