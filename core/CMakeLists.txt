@@ -8,6 +8,9 @@ add_library(pocketing_core STATIC
   contour.cc
   exact_offset.cc
   toolpath.cc
+  coverage.cc
+  machining.cc
+  internal/feature_index.cc
 )
 target_include_directories(pocketing_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pocketing_core PUBLIC absl::status absl::statusor absl::strings)
