@@ -1076,6 +1076,15 @@ std::optional<SegmentDefect> PolylineDefect(const Polyline& pl, double min_lengt
       if (!std::isfinite(arc.radius) || !IsFinite(arc.center)) {
         return Defect(Indexed("polyline.bulges", i), "bulge makes an arc too large to represent");
       }
+      // The arc's points are computed from its centre, so a radius beyond
+      // 1e12 times the tolerance cannot put them within the tolerance of the
+      // given points (CheckPocket's rule for coordinates).
+      if (min_length > 0.0 && arc.radius > 1e12 * min_length) {
+        return Defect(Indexed("polyline.bulges", i),
+                      "bulge " + Num(b) + " makes an arc of radius " + Num(arc.radius) +
+                          ", beyond 1e12 times the tolerance " + Num(min_length) +
+                          ": its points cannot be computed to the tolerance");
+      }
     }
   }
   return std::nullopt;

@@ -2,8 +2,11 @@
 
 #include "server/job_runner.h"
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <exception>
+#include <limits>
 #include <new>
 #include <utility>
 #include <vector>
@@ -13,6 +16,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "server/convert.h"
+#include "server/internal/fault_injection.h"
 #include "server/rpc_status.h"
 
 namespace pocketing::server {
@@ -43,27 +47,71 @@ grpc::Status GridTooLarge(double requested, uint64_t limit, double h) {
        {"max_grid_nodes", absl::StrCat(limit)}});
 }
 
+// g_fault_hook is the test seam's hook (internal/fault_injection.h).
+std::atomic<internal::SolverFaultHook> g_fault_hook{nullptr};
+
+void RunFaultHook(const PreparedJob& job, int64_t level) {
+  if (internal::SolverFaultHook hook = g_fault_hook.load(std::memory_order_acquire)) {
+    hook(job, level);
+  }
+}
+
+// SendSummary sends a finished job's summary event and fills `out`.
+grpc::Status SendSummary(const PreparedJob& job, ToolpathSummary& result, double queue_seconds,
+                         Clock::time_point start, const EventSink& sink, JobOutcome& out) {
+  v1::GenerateToolpathResponse event;
+  v1::JobSummary* summary = event.mutable_summary();
+  summary->set_level_count(result.level_count);
+  summary->set_grid_nodes(result.grid.node_count());
+  summary->set_queue_seconds(queue_seconds);
+  summary->set_initialize_seconds(result.initialize_seconds);
+  summary->set_march_seconds(result.march_seconds);
+  summary->set_contour_seconds(result.contour_seconds);
+  for (std::string& w : result.warnings) summary->add_warnings(std::move(w));
+  summary->set_label(job.label);
+  summary->set_job_id(job.job_id);
+  summary->set_max_distance(result.max_distance);
+  summary->set_initialized_nodes(result.initialized_nodes);
+  summary->set_marched_nodes(result.marched_nodes);
+  out.run_seconds = SecondsSince(start);
+  summary->set_total_seconds(queue_seconds + out.run_seconds);
+  out.summary = *summary;
+  if (!sink(std::move(event))) {
+    return grpc::Status(grpc::StatusCode::CANCELLED, "job stopped before its summary was sent");
+  }
+  return grpc::Status::OK;
+}
+
 }  // namespace
+
+namespace internal {
+
+SolverFaultHook SetSolverFaultHookForTesting(SolverFaultHook hook) {
+  return g_fault_hook.exchange(hook, std::memory_order_acq_rel);
+}
+
+}  // namespace internal
 
 grpc::Status PrepareJob(const v1::GenerateToolpathRequest& request, const JobLimits& limits,
                         std::string job_id, PreparedJob* job) {
-  Pocket pocket;
-  const std::vector<FieldViolation> violations = ValidateRequest(request, limits.request, &pocket);
-  if (!violations.empty()) return BadRequestStatus(violations);
-
-  ToolpathOptions options = ToCoreOptions(request);
-  // Refuse an explicit resolution whose grid is too large before anything
-  // is built: GridNodeCount only does arithmetic on the outer loop's box.
-  if (options.grid_resolution > 0.0) {
-    Box bounds;
-    for (const Segment& s : pocket.boundary.segments) bounds.Extend(BoundingBox(s));
-    const double requested = GridNodeCount(bounds, options.grid_resolution);
-    if (requested > static_cast<double>(limits.max_grid_nodes)) {
-      return GridTooLarge(requested, limits.max_grid_nodes, options.grid_resolution);
-    }
-  }
-
   try {
+    Pocket pocket;
+    const std::vector<FieldViolation> violations =
+        ValidateRequest(request, limits.request, &pocket);
+    if (!violations.empty()) return BadRequestStatus(violations);
+
+    ToolpathOptions options = ToCoreOptions(request);
+    // Refuse an explicit resolution whose grid is too large before anything
+    // is built: GridNodeCount only does arithmetic on the outer loop's box.
+    if (options.grid_resolution > 0.0) {
+      Box bounds;
+      for (const Segment& s : pocket.boundary.segments) bounds.Extend(BoundingBox(s));
+      const double requested = GridNodeCount(bounds, options.grid_resolution);
+      if (requested > static_cast<double>(limits.max_grid_nodes)) {
+        return GridTooLarge(requested, limits.max_grid_nodes, options.grid_resolution);
+      }
+    }
+
     Boundary boundary = Boundary::Build(pocket, options.tolerance);
     const Grid grid = PlanGrid(boundary.bounds(), options, limits.max_grid_nodes);
     if (grid.node_count() > limits.max_grid_nodes) {
@@ -72,6 +120,15 @@ grpc::Status PrepareJob(const v1::GenerateToolpathRequest& request, const JobLim
     if (grid.width == 0 || grid.height == 0) {
       return grpc::Status(grpc::StatusCode::INTERNAL,
                           "core planned no grid for a valid request (please report this)");
+    }
+    // A cap the solver never reaches (LevelCountBound), so that every job
+    // ends even if rounding kept an offset from growing.
+    const double bound =
+        LevelCountBound(0.5 * std::min(boundary.bounds().width(), boundary.bounds().height()),
+                        options.tool_radius, options.stepover, grid.h);
+    if (bound < static_cast<double>(std::numeric_limits<uint32_t>::max()) &&
+        (options.max_levels == 0 || options.max_levels > bound)) {
+      options.max_levels = static_cast<uint32_t>(bound);
     }
     job->job_id = std::move(job_id);
     job->label = request.label();
@@ -84,6 +141,9 @@ grpc::Status PrepareJob(const v1::GenerateToolpathRequest& request, const JobLim
   } catch (const std::exception& e) {
     return grpc::Status(grpc::StatusCode::INTERNAL,
                         absl::StrCat("preparing the pocket failed: ", e.what()));
+  } catch (...) {
+    return grpc::Status(grpc::StatusCode::INTERNAL,
+                        "preparing the pocket failed: an exception that is not a std::exception");
   }
   return grpc::Status::OK;
 }
@@ -112,7 +172,8 @@ grpc::Status RunPreparedJob(const PreparedJob& job, double queue_seconds, const 
     return grpc::Status(grpc::StatusCode::CANCELLED, "job stopped before it started");
   }
 
-  const LevelSink level_sink = [&sink, &out](OffsetLevel&& level) {
+  const LevelSink level_sink = [&job, &sink, &out](OffsetLevel&& level) {
+    RunFaultHook(job, level.index);
     v1::GenerateToolpathResponse event;
     ToProtoLevel(std::move(level), event.mutable_level());
     if (!sink(std::move(event))) return false;
@@ -120,9 +181,17 @@ grpc::Status RunPreparedJob(const PreparedJob& job, double queue_seconds, const 
     return true;
   };
 
-  absl::StatusOr<ToolpathSummary> result;
+  // Everything that may throw runs in here: a job that throws ends with a
+  // status, never takes its worker thread down, and never sends a summary.
   try {
-    result = GenerateToolpath(job.boundary, job.options, job.grid, level_sink, stop);
+    RunFaultHook(job, internal::kBeforeSolve);
+    absl::StatusOr<ToolpathSummary> result =
+        GenerateToolpath(job.boundary, job.options, job.grid, level_sink, stop);
+    if (!result.ok()) {
+      out.run_seconds = SecondsSince(start);
+      return ToGrpc(result.status());
+    }
+    return SendSummary(job, *result, queue_seconds, start, sink, out);
   } catch (const std::bad_alloc&) {
     out.run_seconds = SecondsSince(start);
     return grpc::Status(
@@ -131,33 +200,11 @@ grpc::Status RunPreparedJob(const PreparedJob& job, double queue_seconds, const 
   } catch (const std::exception& e) {
     out.run_seconds = SecondsSince(start);
     return grpc::Status(grpc::StatusCode::INTERNAL, absl::StrCat("solver failed: ", e.what()));
-  }
-  if (!result.ok()) {
+  } catch (...) {
     out.run_seconds = SecondsSince(start);
-    return ToGrpc(result.status());
+    return grpc::Status(grpc::StatusCode::INTERNAL,
+                        "solver failed: an exception that is not a std::exception");
   }
-
-  v1::GenerateToolpathResponse event;
-  v1::JobSummary* summary = event.mutable_summary();
-  summary->set_level_count(result->level_count);
-  summary->set_grid_nodes(result->grid.node_count());
-  summary->set_queue_seconds(queue_seconds);
-  summary->set_initialize_seconds(result->initialize_seconds);
-  summary->set_march_seconds(result->march_seconds);
-  summary->set_contour_seconds(result->contour_seconds);
-  for (std::string& w : result->warnings) summary->add_warnings(std::move(w));
-  summary->set_label(job.label);
-  summary->set_job_id(job.job_id);
-  summary->set_max_distance(result->max_distance);
-  summary->set_initialized_nodes(result->initialized_nodes);
-  summary->set_marched_nodes(result->marched_nodes);
-  out.run_seconds = SecondsSince(start);
-  summary->set_total_seconds(queue_seconds + out.run_seconds);
-  out.summary = *summary;
-  if (!sink(std::move(event))) {
-    return grpc::Status(grpc::StatusCode::CANCELLED, "job stopped before its summary was sent");
-  }
-  return grpc::Status::OK;
 }
 
 grpc::Status RunJob(const v1::GenerateToolpathRequest& request, const JobLimits& limits,

@@ -37,7 +37,15 @@ enum class StopReason : int {
   kDeadline,
   kClientStalled,
   kShutdown,
+  kUnserializable,  // an event could not be serialized (beyond 2 GiB)
 };
+
+// Serialize writes `event` as the bytes of one stream message; false when
+// protobuf cannot (a message beyond 2 GiB).
+bool Serialize(const Response& event, grpc::ByteBuffer* out) {
+  bool own_buffer = false;
+  return grpc::SerializationTraits<Response>::Serialize(event, out, &own_buffer).ok();
+}
 
 const char* StatusCodeName(grpc::StatusCode code) {
   switch (code) {
@@ -115,19 +123,18 @@ std::string LogSafe(std::string_view label) {
 // follows Finish; the validation holds one while it is queued or running.
 // Finish is only called once the job has ended (EndJob, after its last use by
 // the worker pool), so the worker never sees a dead reactor either.
-class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<Response>,
+class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<grpc::ByteBuffer>,
                                                 public PoolJob {
  public:
   ToolpathReactor(PocketingService* service, grpc::CallbackServerContext* context,
-                  const v1::GenerateToolpathRequest* request)
+                  const grpc::ByteBuffer* request)
       : service_(service),
         context_(context),
-        request_(request),
+        request_bytes_(*request),  // shares gRPC's slices (no copy)
         job_id_(service->NextJobId()),
         prepare_task_(this) {
     service_->CallStarted();
     StatCounters& stats = service_->stats_;
-    label_ = request_->label();
     if (service_->draining()) {
       ++stats.rejected_draining;
       EndJob(Draining());
@@ -195,9 +202,25 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
 
   // Prepare validates and prepares the job (validation thread).
   void Prepare() {
+    // Stands only if something below throws (the pool then drops the
+    // exception and calls FinishPrepare).
+    prepare_status_ = grpc::Status(grpc::StatusCode::INTERNAL, "validation ended without a result");
     if (StopRequested()) return;  // FinishPrepare ends the call
+    v1::GenerateToolpathRequest request;
+    const bool parsed = grpc::SerializationTraits<v1::GenerateToolpathRequest>::Deserialize(
+                            &request_bytes_, &request)
+                            .ok();
+    request_bytes_.Clear();
+    if (!parsed) {
+      prepare_status_ = grpc::Status(
+          grpc::StatusCode::INVALID_ARGUMENT,
+          "the request is not a valid pocketing.v1.GenerateToolpathRequest message (binary "
+          "protobuf; strings must be UTF-8, groups nested at most 100 deep)");
+      return;
+    }
+    label_ = request.label();
     auto job = std::make_unique<PreparedJob>();
-    prepare_status_ = PrepareJob(*request_, service_->options_.limits, job_id_, job.get());
+    prepare_status_ = PrepareJob(request, service_->options_.limits, job_id_, job.get());
     if (!prepare_status_.ok()) return;
     grid_ = job->grid;
     scheme_ = job->options.scheme;
@@ -233,8 +256,10 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
       return;
     }
     {
+      grpc::ByteBuffer accepted;
+      Serialize(AcceptedEvent(*job_), &accepted);  // a few dozen bytes
       std::lock_guard<std::mutex> lock(mu_);
-      pending_.push_back(AcceptedEvent(*job_));
+      pending_.push_back(std::move(accepted));
     }
     submitted_ = Clock::now();
     queued_.store(true);
@@ -287,6 +312,10 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
   // PoolJob (the solver job, on the worker pool).
 
   void Run() override {
+    // Stands until RunPreparedJob returns (which catches what the solver
+    // throws); it covers anything else that throws here, since the pool then
+    // drops the exception and calls Complete.
+    run_status_ = grpc::Status(grpc::StatusCode::INTERNAL, "the job ended without a result");
     started_ = Clock::now();
     const double queue_seconds = SecondsBetween(submitted_, started_);
     spdlog::info(
@@ -418,7 +447,16 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
       }
     }
     if (broken_ || StopRequested()) return false;
-    pending_.push_back(std::move(event));
+    // Serialized here, on the worker (outside the lock), not on a gRPC thread.
+    lock.unlock();
+    grpc::ByteBuffer bytes;
+    if (!Serialize(event, &bytes)) {
+      SetStop(StopReason::kUnserializable);
+      return false;
+    }
+    lock.lock();
+    if (broken_ || StopRequested()) return false;
+    pending_.push_back(std::move(bytes));
     Pump(lock);
     return true;
   }
@@ -483,6 +521,9 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
         return grpc::Status(grpc::StatusCode::UNAVAILABLE,
                             "server shutting down: the job was cancelled when the drain grace "
                             "period ended");
+      case StopReason::kUnserializable:
+        return grpc::Status(grpc::StatusCode::INTERNAL,
+                            "a level of the job is too large to send (over 2 GiB serialized)");
       case StopReason::kClientCancelled:
       case StopReason::kNone:
         break;
@@ -518,8 +559,8 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
 
   PocketingService* const service_;
   grpc::CallbackServerContext* const context_;
-  // request_ is owned by gRPC and valid until OnDone.
-  const v1::GenerateToolpathRequest* const request_;
+  // request_bytes_ is the serialized request until Prepare parses it.
+  grpc::ByteBuffer request_bytes_;
   const std::string job_id_;
   std::atomic<int> refs_{1};  // gRPC's, until OnDone
   PrepareTask prepare_task_;
@@ -542,9 +583,9 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
   std::atomic<int> stop_{static_cast<int>(StopReason::kNone)};
 
   std::mutex mu_;
-  std::condition_variable space_;  // pending_ shrank, or the stream broke, or stop
-  std::deque<Response> pending_;   // events not yet handed to gRPC
-  Response in_flight_;             // the event being written
+  std::condition_variable space_;         // pending_ shrank, or the stream broke, or stop
+  std::deque<grpc::ByteBuffer> pending_;  // serialized events not yet handed to gRPC
+  grpc::ByteBuffer in_flight_;            // the event being written
   bool writing_ = false;
   bool broken_ = false;  // cancelled or a write failed: write nothing more
   bool job_done_ = false;
@@ -560,8 +601,8 @@ std::string PocketingService::NextJobId() {
   return absl::StrFormat("%08x-%d", boot_id_, next_job_.fetch_add(1, std::memory_order_relaxed));
 }
 
-grpc::ServerWriteReactor<v1::GenerateToolpathResponse>* PocketingService::GenerateToolpath(
-    grpc::CallbackServerContext* context, const v1::GenerateToolpathRequest* request) {
+grpc::ServerWriteReactor<grpc::ByteBuffer>* PocketingService::GenerateToolpath(
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* request) {
   return new ToolpathReactor(this, context, request);
 }
 

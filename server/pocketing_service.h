@@ -70,12 +70,22 @@ struct ServiceStats {
 // PocketingService implements pocketing.v1.PocketingService. Thread-safe.
 // Requests are validated on `validators` and solved on `pool`; both must
 // outlive the service, and the service the gRPC server.
-class PocketingService final : public v1::PocketingService::CallbackService {
+//
+// GenerateToolpath is a raw method (bytes in, bytes out): the service parses
+// the request itself, on a validation thread, so that a request that is not
+// a valid message gets INVALID_ARGUMENT saying so (gRPC's own handler answers
+// UNIMPLEMENTED with no message), and serializes its events on the worker,
+// not on gRPC's threads. The wire format is the generated one.
+class PocketingService final
+    : public v1::PocketingService::WithRawCallbackMethod_GenerateToolpath<
+          v1::PocketingService::WithCallbackMethod_GetServerInfo<v1::PocketingService::Service>> {
  public:
   PocketingService(const ServiceOptions& options, WorkerPool* pool, WorkerPool* validators);
 
-  grpc::ServerWriteReactor<v1::GenerateToolpathResponse>* GenerateToolpath(
-      grpc::CallbackServerContext* context, const v1::GenerateToolpathRequest* request) override;
+  // GenerateToolpath takes a serialized GenerateToolpathRequest and streams
+  // serialized GenerateToolpathResponse events.
+  grpc::ServerWriteReactor<grpc::ByteBuffer>* GenerateToolpath(
+      grpc::CallbackServerContext* context, const grpc::ByteBuffer* request) override;
 
   grpc::ServerUnaryReactor* GetServerInfo(grpc::CallbackServerContext* context,
                                           const v1::GetServerInfoRequest* request,

@@ -2,6 +2,7 @@
 
 #include "server/validation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <utility>
 
@@ -125,6 +126,12 @@ uint64_t LoopPieces(const v1::Loop& loop) {
 
 }  // namespace
 
+double LevelCountBound(double max_distance, double tool_radius, double stepover, double h) {
+  const double reach = 1.5 * max_distance + 2.0 * h - tool_radius;
+  if (!(reach > 0.0)) return 1.0;
+  return std::floor(reach / stepover) + 2.0;
+}
+
 uint64_t CountSegmentPieces(const v1::Pocket& pocket) {
   uint64_t pieces = LoopPieces(pocket.boundary());
   for (const v1::Loop& island : pocket.islands()) pieces += LoopPieces(island);
@@ -132,6 +139,10 @@ uint64_t CountSegmentPieces(const v1::Pocket& pocket) {
 }
 
 std::string PocketDefectPath(const PocketDefect& defect) {
+  // A defect of the pocket as a whole that names a field names a field of
+  // the request ("tolerance": coordinates too large for it), not of the
+  // pocket.
+  if (defect.loop < 0 && !defect.field.empty()) return defect.field;
   std::string path = "pocket";
   if (defect.loop == 0) {
     path += ".boundary";
@@ -193,9 +204,12 @@ std::vector<FieldViolation> ValidateRequest(const v1::GenerateToolpathRequest& r
   if (!std::isfinite(ratio)) {
     scalars.push_back(
         {"boundary_sample_ratio", absl::StrCat("must be a finite number, got ", ratio)});
-  } else if (ratio < 0.0 || ratio > 1.0) {
-    scalars.push_back({"boundary_sample_ratio",
-                       absl::StrCat("must be in (0, 1] (0: the default 1), got ", Number(ratio))});
+  } else if (ratio != 0.0 && !(ratio >= kMinBoundarySampleRatio && ratio <= 1.0)) {
+    scalars.push_back(
+        {"boundary_sample_ratio",
+         absl::StrCat("must be in [", Number(kMinBoundarySampleRatio),
+                      ", 1] (0: the default 1; a finer sampling marks no more grid nodes), got ",
+                      Number(ratio))});
   }
   const double tolerance = request.tolerance();
   bool tolerance_ok = false;
@@ -212,6 +226,12 @@ std::vector<FieldViolation> ValidateRequest(const v1::GenerateToolpathRequest& r
                                                    Number(radius), ", got ", Number(effective))});
     } else {
       tolerance_ok = true;
+      if (std::isfinite(stepover) && stepover > 0.0 && stepover < effective) {
+        scalars.push_back(
+            {"stepover", absl::StrCat("must be at least the tolerance ", Number(effective),
+                                      " (levels closer than it cannot be told apart), got ",
+                                      Number(stepover))});
+      }
     }
   }
   if (request.label().size() > limits.max_label_bytes) {
@@ -239,8 +259,23 @@ std::vector<FieldViolation> ValidateRequest(const v1::GenerateToolpathRequest& r
       for (const PocketDefect& defect : CheckPocket(converted, effective)) {
         add(PocketDefectPath(defect), defect.message);
       }
-      if (violations.empty() && scalars.empty() && pocket != nullptr) {
-        *pocket = std::move(converted);
+      if (violations.empty() && scalars.empty()) {
+        // The level count, now that the pocket is known to be sound.
+        Box bounds;
+        for (const Segment& s : converted.boundary.segments) bounds.Extend(BoundingBox(s));
+        // (Without the grid term: a coarse grid_resolution should not make
+        // a sound stepover look absurd; PrepareJob adds it for its cap.)
+        const double levels =
+            LevelCountBound(0.5 * std::min(bounds.width(), bounds.height()), radius, stepover, 0.0);
+        const uint32_t cap = request.max_levels();
+        if (levels > limits.max_levels && (cap == 0 || cap > limits.max_levels)) {
+          add("stepover",
+              absl::StrFormat("gives up to %.0f levels in this pocket; this server runs at most "
+                              "%d levels per job: use a larger stepover or set max_levels",
+                              levels, limits.max_levels));
+        } else if (pocket != nullptr) {
+          *pocket = std::move(converted);
+        }
       }
     }
   }

@@ -102,7 +102,12 @@ void WorkerPool::WorkerLoop() {
     queue_.pop_front();
     running_.insert(job);
     lock.unlock();
-    job->Run();
+    // A job that throws must not take the thread with it (the pool keeps its
+    // size); Complete still runs, and the job reports its own failure.
+    try {
+      job->Run();
+    } catch (...) {
+    }
     lock.lock();
     running_.erase(job);
     ++completing_;

@@ -30,7 +30,10 @@ class PoolJob {
   virtual ~PoolJob() = default;
 
   // Run does the work on a worker thread. RequestStop() may be called
-  // concurrently from another thread while Run is in progress.
+  // concurrently from another thread while Run is in progress. Run should not
+  // throw; if it does, the pool drops the exception (the worker thread lives
+  // on) and calls Complete as usual, so Run must record a failure before
+  // anything that may throw.
   virtual void Run() = 0;
 
   // Complete is called on the worker thread after Run returned, once the pool

@@ -1,0 +1,23 @@
+# Reliability tests (issue 8): hostile input, faults, SIGTERM under load.
+# Label: reliability. In-process servers on 127.0.0.1:0 and pocketd processes
+# on loopback only.
+add_library(pocketing_reliability_util STATIC bad_input_cases.cc raw_stream.cc)
+target_link_libraries(pocketing_reliability_util PUBLIC pocketing_server_test_util
+  pocketing_service)
+
+function(pocketing_reliability_test name)
+  add_executable(${name} ${name}.cc)
+  target_link_libraries(${name} PRIVATE pocketing_reliability_util pocketing_server_test_util
+    pocketing_service pocketing_fixtures GTest::gtest_main ${ARGN})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS reliability TIMEOUT 300)
+endfunction()
+
+pocketing_reliability_test(bad_input_test)
+
+# fault_client: a client in a process of its own, for fault_test to kill or
+# freeze.
+add_executable(fault_client fault_client.cc)
+target_link_libraries(fault_client PRIVATE pocketing_server_test_util)
+pocketing_reliability_test(fault_test)
+target_compile_definitions(fault_test PRIVATE FAULT_CLIENT_PATH="$<TARGET_FILE:fault_client>")
+add_dependencies(fault_test fault_client)
