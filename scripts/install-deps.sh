@@ -2,6 +2,14 @@
 # install-deps.sh: installs every Debian package the build, the tests, the
 # benchmarks and the image test need. Idempotent, non-interactive, run as root.
 # This is the only script in the repository that installs packages.
+#
+# Usage: scripts/install-deps.sh [--build-only]
+#   (no flag)     every package below: what scripts/test.sh needs.
+#   --build-only  all but TEST_ONLY_PACKAGES: what a Release build of pocketd
+#                 and pocket alone needs (docker/Dockerfile's build stage, which
+#                 configures with POCKETING_BUILD_TESTS=OFF and
+#                 POCKETING_BUILD_BENCH=OFF). A package added to PACKAGES is
+#                 installed in both modes unless it is listed there too.
 set -euo pipefail
 
 PACKAGES=(
@@ -21,11 +29,39 @@ PACKAGES=(
   python3-matplotlib python3-grpcio python3-yaml
   # Output checks.
   libxml2-utils librsvg2-bin
-  # Container image build and test.
-  podman buildah debootstrap
+  # Container image build and test (ccache: the image build's compile cache;
+  # iproute2: the image test's private loopback).
+  podman buildah debootstrap ccache iproute2
   # Misc.
   procps time ca-certificates
 )
+
+# TEST_ONLY_PACKAGES: what only the tests, benchmarks, checks and the image
+# test use; --build-only skips them.
+TEST_ONLY_PACKAGES=(
+  clang clang-format libclang-rt-14-dev
+  libgtest-dev libgmock-dev googletest libbenchmark-dev libdime-dev
+  libpolyclipping-dev python3 python3-numpy python3-scikit-fmm python3-skimage
+  python3-matplotlib python3-grpcio python3-yaml
+  libxml2-utils librsvg2-bin
+  podman buildah debootstrap iproute2
+  procps time
+)
+
+case "${1:-}" in
+  "") ;;
+  --build-only)
+    kept=()
+    for p in "${PACKAGES[@]}"; do
+      [[ " ${TEST_ONLY_PACKAGES[*]} " == *" $p "* ]] || kept+=("$p")
+    done
+    PACKAGES=("${kept[@]}")
+    ;;
+  *)
+    echo "install-deps.sh: unknown argument '$1' (usage: install-deps.sh [--build-only])" >&2
+    exit 2
+    ;;
+esac
 
 if [[ "$(id -u)" != 0 ]]; then
   if command -v sudo >/dev/null; then exec sudo -E "$0" "$@"; fi

@@ -1,0 +1,101 @@
+# pocketd Deployment: stateless replicas; each job runs on one replica, so
+# throughput grows with replicas (see README.md, "Deployment").
+#
+# Sizing (measured peak RSS, docker/measure-memory.sh): about 20 MiB per
+# process plus, per running job, 18 bytes per grid node (SCHEME_EXACT; 10 for
+# axis and multi_stencil). One pod here: 2 CPUs, 1 GiB.
+#   --workers=2                    one solver thread per CPU
+#   --queue=4                      2 x workers; beyond, RESOURCE_EXHAUSTED,
+#                                  which clients retry on another replica
+#   --max-grid-nodes=16777216      4096^2: 2 jobs x 18 B x 16.8 M = 604 MiB
+#   --max-request-bytes=4194304    waiting requests (queue 4 + validation 64
+#                                  + 2 running) hold at most 280 MiB
+#   20 + 604 + 280 = 904 MiB < 1 GiB.
+# tests/deploy/manifests_test.py checks the ports, probes and grace period
+# against pocketd's flags and runs pocketd with these arguments.
+apiVersion: apps/v1
+kind: Deployment
+metadata:
+  name: pocketd
+  labels:
+    app.kubernetes.io/name: pocketd
+    app.kubernetes.io/part-of: pocketing
+spec:
+  replicas: 2
+  revisionHistoryLimit: 5
+  selector:
+    matchLabels:
+      app.kubernetes.io/name: pocketd
+  strategy:
+    type: RollingUpdate
+    rollingUpdate:
+      maxSurge: 1
+      maxUnavailable: 0
+  template:
+    metadata:
+      labels:
+        app.kubernetes.io/name: pocketd
+        app.kubernetes.io/part-of: pocketing
+    spec:
+      # preStop 5 s + --grace 30 s + stream flush and cancellation (a few s),
+      # with margin: the kubelet's SIGKILL must never cut a drain short.
+      terminationGracePeriodSeconds: 45
+      securityContext:
+        runAsNonRoot: true
+        runAsUser: 10001
+        runAsGroup: 10001
+        seccompProfile:
+          type: RuntimeDefault
+      containers:
+        - name: pocketd
+          image: pocketing/pocketd:0.1.0
+          imagePullPolicy: IfNotPresent
+          # Appended to the image's ENTRYPOINT (pocketd --listen 0.0.0.0:50051).
+          args:
+            - --workers=2
+            - --queue=4
+            - --max-grid-nodes=16777216
+            - --max-request-bytes=4194304
+            - --grace=30
+            - --log-level=info
+          ports:
+            - name: grpc
+              containerPort: 50051
+              protocol: TCP
+          resources:
+            requests:
+              cpu: "2"
+              memory: 1Gi
+            limits:
+              cpu: "2"
+              memory: 1Gi
+          # grpc.health.v1: the named service turns NOT_SERVING as soon as a
+          # drain starts, so the pod leaves the endpoints before it stops.
+          readinessProbe:
+            grpc:
+              port: 50051
+              service: pocketing.v1.PocketingService
+            periodSeconds: 5
+            timeoutSeconds: 3
+            failureThreshold: 2
+            successThreshold: 1
+          # The server as a whole (""). The kubelet does not run liveness
+          # probes on a terminating pod, so a drain is not mistaken for a hang.
+          livenessProbe:
+            grpc:
+              port: 50051
+            initialDelaySeconds: 5
+            periodSeconds: 10
+            timeoutSeconds: 5
+            failureThreshold: 3
+          lifecycle:
+            # Endpoints and client resolvers learn of the termination a little
+            # late; keep serving meanwhile, then SIGTERM starts the drain.
+            preStop:
+              exec:
+                command: ["sleep", "5"]
+          securityContext:
+            allowPrivilegeEscalation: false
+            readOnlyRootFilesystem: true
+            capabilities:
+              drop: ["ALL"]
