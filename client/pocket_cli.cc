@@ -391,6 +391,9 @@ struct LoadedInput {
   std::vector<v1::GenerateToolpathRequest> requests;
   LengthUnit unit = LengthUnit::kMillimetre;
   std::vector<std::string> warnings;
+  // title names the drawing (the labels without their "#k"), for a picture
+  // of several pockets.
+  std::string title;
 };
 
 absl::StatusOr<LoadedInput> LoadInput(const PocketInvocation& p) {
@@ -430,6 +433,7 @@ absl::StatusOr<LoadedInput> LoadInput(const PocketInvocation& p) {
   settings.set_label(std::filesystem::path(p.input).stem().string());
   ApplyJobFlags(p, &settings);
   loaded.requests = RequestsForDrawing(*drawing, settings, drawing_options.tolerance);
+  loaded.title = settings.label();
   loaded.unit = drawing->unit;
   loaded.warnings = drawing->warnings;
   return loaded;
@@ -590,6 +594,7 @@ int RunGenerate(const PocketInvocation& p, std::ostream& out, std::ostream& err,
     SvgPictureOptions options;
     options.drawing_size_px = p.svg_size_px;
     options.unit = input->unit;
+    if (views.size() > 1) options.title = input->title;
     absl::StatusOr<std::string> svg = RenderToolpathsSvg(views, options);
     absl::Status s = svg.ok() ? WriteFile(p.svg, *svg) : svg.status();
     if (!s.ok()) {

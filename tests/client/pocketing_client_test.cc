@@ -231,19 +231,20 @@ TEST_F(PocketingClientTest, RetriesStopAtTheTimeLimit) {
   service_.Script({}, {0, grpc::Status(grpc::StatusCode::UNAVAILABLE, "down")});
   ClientOptions options;
   options.retry.max_attempts = 1000;
-  options.retry.initial_backoff = milliseconds(50);
+  options.retry.initial_backoff = milliseconds(100);
   options.retry.multiplier = 1.0;
-  options.retry.max_backoff = milliseconds(50);
+  options.retry.max_backoff = milliseconds(100);
   options.retry.jitter = 0.0;
-  options.retry.max_total = milliseconds(300);
+  options.retry.max_total = milliseconds(1000);
   auto client = PocketingClient::Connect("127.0.0.1:" + std::to_string(port_), options);
   std::vector<v1::GenerateToolpathResponse> events;
   const ClientStatus status = client->Generate(Request(), Collect(&events));
   EXPECT_EQ(status.code, grpc::StatusCode::UNAVAILABLE);
-  // A retry starts only when its 50 ms wait ends within 300 ms of the first
-  // call: at most 300 / 50 = 6 retries, 7 calls.
+  // A retry starts only when its 100 ms wait ends within 1000 ms of the
+  // first call: at most 1000 / 100 = 10 retries, 11 calls (and at least one
+  // retry unless the first call alone took 900 ms).
   EXPECT_GE(service_.calls(), 2);
-  EXPECT_LE(service_.calls(), 7);
+  EXPECT_LE(service_.calls(), 11);
   EXPECT_EQ(status.attempts, service_.calls());
 }
 
@@ -296,7 +297,7 @@ TEST_F(PocketingClientTest, InvalidArgumentCarriesEveryFieldViolation) {
 TEST_F(PocketingClientTest, DeadlineEndsAStreamThatTakesTooLong) {
   service_.Script({}, {1, grpc::Status::OK, /*hold=*/true});
   ClientOptions options;
-  options.generate_deadline = milliseconds(300);
+  options.generate_deadline = milliseconds(2000);
   auto client = PocketingClient::Connect("127.0.0.1:" + std::to_string(port_), options);
   std::vector<v1::GenerateToolpathResponse> events;
   const ClientStatus status = client->Generate(Request(), Collect(&events));

@@ -610,9 +610,10 @@ TEST_F(PocketIntegrationTest, TwoPocketsAreTwoJobsInOneOutput) {
   EXPECT_EQ(jobs[0].back().summary().label(), "two_pockets#1");
   EXPECT_EQ(jobs[1].back().summary().label(), "two_pockets#2");
   const std::string svg = ReadFileOrEmpty(Path("two_pockets.remote.svg"));
-  EXPECT_THAT(svg, HasSubstr("data-pocket=\"1\""));
-  EXPECT_THAT(svg, HasSubstr("data-pocket=\"2\""));
-  EXPECT_THAT(svg, HasSubstr(">pockets: 2</text>"));
+  for (const char* part : {"data-pocket=\"1\"", "data-pocket=\"2\"", ">pockets: 2</text>",
+                           "<title>two_pockets</title>"}) {
+    EXPECT_NE(svg.find(part), std::string::npos) << part << " not in the picture";
+  }
   EXPECT_THAT(ReadFileOrEmpty(Path("two_pockets.remote.nc")),
               HasSubstr("(pocket 2 of 2: two_pockets#2)"));
 }
