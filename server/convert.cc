@@ -172,4 +172,144 @@ void ToProtoLevel(OffsetLevel&& level, v1::OffsetLevel* out) {
   out->set_topology_note(std::move(level.topology_note));
 }
 
+MachiningOptions ToCoreMachiningOptions(const v1::MachiningOptions& options,
+                                        uint64_t max_coverage_nodes) {
+  MachiningOptions out;
+  out.order = options.order() == v1::MachiningOptions::ORDER_OUTSIDE_IN
+                  ? MachiningOrder::kOutsideIn
+                  : MachiningOrder::kInsideOut;
+  out.cut_direction = options.cut_direction() == v1::CUT_DIRECTION_CONVENTIONAL
+                          ? CutDirection::kConventional
+                          : CutDirection::kClimb;
+  out.stock_to_leave = options.stock_to_leave();
+  out.finish_pass = options.finish_pass();
+  out.clear_residuals = options.clear_residuals();
+  out.adapt_stepover = options.adapt_stepover();
+  switch (options.entry()) {
+    case v1::ENTRY_KIND_RAMP:
+      out.entry = EntryKind::kRamp;
+      break;
+    case v1::ENTRY_KIND_PLUNGE:
+      out.entry = EntryKind::kPlunge;
+      break;
+    default:
+      out.entry = EntryKind::kHelix;
+      break;
+  }
+  out.entry_angle = options.entry_angle() == 0.0 ? kDefaultEntryAngle : options.entry_angle();
+  out.helix_radius = options.helix_radius();
+  out.entry_depth = options.entry_depth();
+  out.lead_in = options.has_lead_in() ? options.lead_in() : -1.0;
+  out.coverage_resolution = options.coverage_resolution();
+  out.max_coverage_nodes = max_coverage_nodes;
+  return out;
+}
+
+v1::EntryKind ToProtoEntryKind(EntryKind kind) {
+  switch (kind) {
+    case EntryKind::kNone:
+      return v1::ENTRY_KIND_NONE;
+    case EntryKind::kPlunge:
+      return v1::ENTRY_KIND_PLUNGE;
+    case EntryKind::kRamp:
+      return v1::ENTRY_KIND_RAMP;
+    case EntryKind::kHelix:
+      return v1::ENTRY_KIND_HELIX;
+  }
+  return v1::ENTRY_KIND_UNSPECIFIED;
+}
+
+v1::LinkKind ToProtoLinkKind(LinkKind kind) {
+  switch (kind) {
+    case LinkKind::kStayDown:
+      return v1::LINK_KIND_STAY_DOWN;
+    case LinkKind::kRetract:
+      return v1::LINK_KIND_RETRACT;
+  }
+  return v1::LINK_KIND_UNSPECIFIED;
+}
+
+v1::PassKind ToProtoPassKind(PassKind kind) {
+  switch (kind) {
+    case PassKind::kRoughing:
+      return v1::PASS_KIND_ROUGHING;
+    case PassKind::kResidual:
+      return v1::PASS_KIND_RESIDUAL;
+    case PassKind::kFinish:
+      return v1::PASS_KIND_FINISH;
+  }
+  return v1::PASS_KIND_UNSPECIFIED;
+}
+
+void ToProtoPass(MachiningPass&& pass, uint32_t index, v1::MachiningPass* out) {
+  out->set_index(index);
+  out->set_kind(ToProtoPassKind(pass.kind));
+  out->set_level(pass.level);
+  out->set_contour(pass.contour);
+  out->set_offset(pass.offset);
+  out->set_closed(pass.closed);
+  out->set_is_hole(pass.is_hole);
+  out->set_reversed(pass.reversed);
+  out->mutable_segments()->Reserve(static_cast<int>(pass.segments.size()));
+  for (const Segment& s : pass.segments) ToProtoSegment(s, out->add_segments());
+  pass.segments = {};
+  out->mutable_points()->Reserve(static_cast<int>(pass.points.size()));
+  for (Vec2 p : pass.points) ToProtoPoint(p, out->add_points());
+  pass.points = {};
+  v1::MachiningPass::Link* link = out->mutable_link();
+  link->set_kind(ToProtoLinkKind(pass.link.kind));
+  ToProtoPoint(pass.link.from, link->mutable_from());
+  ToProtoPoint(pass.link.to, link->mutable_to());
+  v1::MachiningPass::Entry* entry = out->mutable_entry();
+  entry->set_kind(ToProtoEntryKind(pass.entry.kind));
+  entry->set_angle(pass.entry.angle);
+  if (pass.entry.kind == EntryKind::kHelix) {
+    ToProtoPoint(pass.entry.center, entry->mutable_center());
+    entry->set_radius(pass.entry.radius);
+    entry->set_counter_clockwise(pass.entry.counter_clockwise);
+  }
+  if (pass.entry.kind == EntryKind::kRamp) entry->set_ramp_length(pass.entry.ramp_length);
+}
+
+void ToProtoCoverage(const CoverageReport& coverage, v1::Coverage* out) {
+  out->set_residual_area(coverage.residual_area);
+  out->set_max_cusp_height(coverage.max_cusp_height);
+  for (const ResidualRegion& region : coverage.regions) {
+    v1::ResidualRegion* r = out->add_regions();
+    r->set_area(region.area);
+    ToProtoPoint(region.bounds.min, r->mutable_bounds_min());
+    ToProtoPoint(region.bounds.max, r->mutable_bounds_max());
+    for (const std::vector<Vec2>& ring : region.outline) {
+      v1::Ring* o = r->add_outline();
+      o->mutable_points()->Reserve(static_cast<int>(ring.size()));
+      for (Vec2 p : ring) ToProtoPoint(p, o->add_points());
+    }
+    r->set_cusp_height(region.cusp_height);
+    ToProtoPoint(region.deepest_point, r->mutable_deepest_point());
+    r->set_sample_count(static_cast<uint32_t>(region.samples.size()));
+  }
+  out->set_grid_width(coverage.grid.width);
+  out->set_grid_height(coverage.grid.height);
+  out->set_grid_resolution(coverage.grid.h);
+  out->set_checked_nodes(coverage.checked_nodes);
+  out->set_remeasured_nodes(coverage.remeasured_nodes);
+}
+
+void ToProtoMachiningSummary(const MachiningSummary& summary, v1::MachiningSummary* out) {
+  ToProtoCoverage(summary.coverage, out->mutable_coverage());
+  out->mutable_offsets()->Assign(summary.offsets.begin(), summary.offsets.end());
+  out->mutable_stepovers()->Assign(summary.stepovers.begin(), summary.stepovers.end());
+  out->set_roughing_passes(summary.roughing_passes);
+  out->set_residual_passes(summary.residual_passes);
+  out->set_finish_passes(summary.finish_passes);
+  out->set_stay_down_links(summary.stay_down_links);
+  out->set_retracts(summary.retracts);
+  out->set_helix_entries(summary.helix_entries);
+  out->set_ramp_entries(summary.ramp_entries);
+  out->set_plunge_entries(summary.plunge_entries);
+  out->set_clearing_rounds(summary.clearing_rounds);
+  out->set_coverage_seconds(summary.coverage_seconds);
+  out->set_plan_seconds(summary.plan_seconds);
+}
+
 }  // namespace pocketing::server

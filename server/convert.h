@@ -12,7 +12,9 @@
 
 #include <optional>
 
+#include "core/coverage.h"
 #include "core/geometry.h"
+#include "core/machining.h"
 #include "core/pocket.h"
 #include "core/toolpath.h"
 #include "pocketing/v1/pocketing.pb.h"
@@ -59,6 +61,38 @@ void ToProtoContour(const Contour& contour, v1::Contour* out);
 // ToProtoLevel writes a core level into `out`. Consumes `level` (its point
 // vectors are released as they are copied).
 void ToProtoLevel(OffsetLevel&& level, v1::OffsetLevel* out);
+
+// kDefaultEntryAngle is the entry slope used when MachiningOptions.entry_angle
+// is 0, in radians (about 2.9 degrees).
+inline constexpr double kDefaultEntryAngle = 0.05;
+
+// ToCoreMachiningOptions returns the plan parameters of `options` with the
+// API's defaults applied (unspecified enums -> inside-out, climb, helix;
+// entry_angle 0 -> kDefaultEntryAngle; lead_in absent -> core's default R)
+// and the coverage grid capped at `max_coverage_nodes`. Values out of range
+// are copied as they are (validation refuses them first); unknown enum
+// numbers map to the defaults.
+MachiningOptions ToCoreMachiningOptions(const v1::MachiningOptions& options,
+                                        uint64_t max_coverage_nodes);
+
+// ToProtoEntryKind, ToProtoLinkKind and ToProtoPassKind return the API
+// values of core's kinds.
+v1::EntryKind ToProtoEntryKind(EntryKind kind);
+v1::LinkKind ToProtoLinkKind(LinkKind kind);
+v1::PassKind ToProtoPassKind(PassKind kind);
+
+// ToProtoPass writes a core pass, at position `index` of the cut order, into
+// `out`. Consumes `pass` (its vectors are released as they are copied).
+void ToProtoPass(MachiningPass&& pass, uint32_t index, v1::MachiningPass* out);
+
+// ToProtoCoverage writes a coverage report into `out` (regions without their
+// samples: sample_count says how many there were).
+void ToProtoCoverage(const CoverageReport& coverage, v1::Coverage* out);
+
+// ToProtoMachiningSummary writes the plan's counts, offsets, stepovers,
+// coverage and timings into `out` (the warnings and the solver's summary
+// go into JobSummary's own fields, see job_runner.cc).
+void ToProtoMachiningSummary(const MachiningSummary& summary, v1::MachiningSummary* out);
 
 }  // namespace pocketing::server
 

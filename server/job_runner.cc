@@ -56,9 +56,11 @@ void RunFaultHook(const PreparedJob& job, int64_t level) {
   }
 }
 
-// SendSummary sends a finished job's summary event and fills `out`.
+// SendSummary sends a finished job's summary event and fills `out`;
+// `plan`, when given, fills its machining summary.
 grpc::Status SendSummary(const PreparedJob& job, ToolpathSummary& result, double queue_seconds,
-                         Clock::time_point start, const EventSink& sink, JobOutcome& out) {
+                         Clock::time_point start, const EventSink& sink, JobOutcome& out,
+                         const MachiningSummary* plan = nullptr) {
   v1::GenerateToolpathResponse event;
   v1::JobSummary* summary = event.mutable_summary();
   summary->set_level_count(result.level_count);
@@ -73,6 +75,7 @@ grpc::Status SendSummary(const PreparedJob& job, ToolpathSummary& result, double
   summary->set_max_distance(result.max_distance);
   summary->set_initialized_nodes(result.initialized_nodes);
   summary->set_marched_nodes(result.marched_nodes);
+  if (plan != nullptr) ToProtoMachiningSummary(*plan, summary->mutable_machining());
   out.run_seconds = SecondsSince(start);
   summary->set_total_seconds(queue_seconds + out.run_seconds);
   out.summary = *summary;
@@ -123,12 +126,25 @@ grpc::Status PrepareJob(const v1::GenerateToolpathRequest& request, const JobLim
     }
     // A cap the solver never reaches (LevelCountBound), so that every job
     // ends even if rounding kept an offset from growing.
+    // (adapt_stepover may step by stepover / 8.)
+    const double step = request.has_machining() && request.machining().adapt_stepover()
+                            ? options.stepover / 8.0
+                            : options.stepover;
     const double bound =
         LevelCountBound(0.5 * std::min(boundary.bounds().width(), boundary.bounds().height()),
-                        options.tool_radius, options.stepover, grid.h);
+                        options.tool_radius, step, grid.h);
     if (bound < static_cast<double>(std::numeric_limits<uint32_t>::max()) &&
         (options.max_levels == 0 || options.max_levels > bound)) {
       options.max_levels = static_cast<uint32_t>(bound);
+    }
+    if (request.has_machining()) {
+      MachiningOptions machining =
+          ToCoreMachiningOptions(request.machining(), limits.max_grid_nodes);
+      // validation.cc checked every field; core's own check is the backstop.
+      if (absl::Status st = CheckMachiningOptions(machining, options.tool_radius); !st.ok()) {
+        return BadRequestStatus({{"machining", std::string(st.message())}});
+      }
+      job->machining = machining;
     }
     job->job_id = std::move(job_id);
     job->label = request.label();
@@ -185,6 +201,29 @@ grpc::Status RunPreparedJob(const PreparedJob& job, double queue_seconds, const 
   // status, never takes its worker thread down, and never sends a summary.
   try {
     RunFaultHook(job, internal::kBeforeSolve);
+    if (job.machining) {
+      const PassSink pass_sink = [&sink, &out](std::vector<MachiningPass>&& passes) {
+        v1::GenerateToolpathResponse event;
+        v1::MachiningPasses* batch = event.mutable_passes();
+        batch->mutable_passes()->Reserve(static_cast<int>(passes.size()));
+        uint32_t index = out.passes_emitted;
+        for (MachiningPass& pass : passes)
+          ToProtoPass(std::move(pass), index++, batch->add_passes());
+        if (!sink(std::move(event))) return false;
+        out.passes_emitted = index;
+        return true;
+      };
+      absl::StatusOr<MachiningSummary> plan = GenerateMachiningPlan(
+          job.boundary, job.options, *job.machining, job.grid, level_sink, pass_sink, stop);
+      if (!plan.ok()) {
+        out.run_seconds = SecondsSince(start);
+        return ToGrpc(plan.status());
+      }
+      // The plan's warnings include the solver's (GenerateMachiningPlan
+      // appends them), so they replace the solver summary's.
+      plan->toolpath.warnings = std::move(plan->warnings);
+      return SendSummary(job, plan->toolpath, queue_seconds, start, sink, out, &*plan);
+    }
     absl::StatusOr<ToolpathSummary> result =
         GenerateToolpath(job.boundary, job.options, job.grid, level_sink, stop);
     if (!result.ok()) {

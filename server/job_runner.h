@@ -11,9 +11,15 @@
 //     Cost: linear in the request's size (bounded by the segment limit); the
 //     grid is planned, not allocated.
 //  2. RunPreparedJob: the solver. Emits one level event per level as soon as
-//     core has it, then the summary.
-// The event stream of a job is AcceptedEvent(job), the levels, the summary;
-// RunJob does all of it in one call.
+//     core has it, then the summary. A job with machining options runs
+//     core's GenerateMachiningPlan instead: the same level events, and one
+//     passes event per batch of passes core makes final (outside-in: after
+//     the levels that made them final; the rest after the last level), then
+//     the summary with its MachiningSummary. Without machining options
+//     nothing but the levels is computed (no coverage field, no planner), so
+//     such jobs run exactly as before.
+// The event stream of a job is AcceptedEvent(job), the levels (and passes),
+// the summary; RunJob does all of it in one call.
 //
 // No logging and no gRPC server classes here: errors are grpc::Status values
 // (with google.rpc details, see rpc_status.h) that the caller logs or returns.
@@ -23,9 +29,11 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 
 #include "core/grid.h"
+#include "core/machining.h"
 #include "core/pocket.h"
 #include "core/toolpath.h"
 #include "grpcpp/support/status.h"
@@ -55,6 +63,9 @@ struct PreparedJob {
   Boundary boundary;
   ToolpathOptions options;
   Grid grid;
+  // machining is set when the request asked for a plan (its coverage grid
+  // capped at the job's max_grid_nodes).
+  std::optional<MachiningOptions> machining;
 };
 
 // PrepareJob validates `request` and prepares it as job `job_id`. Returns OK
@@ -78,6 +89,8 @@ using EventSink = std::function<bool(v1::GenerateToolpathResponse&& event)>;
 // JobOutcome is what a run reports besides its events (for the caller's log).
 struct JobOutcome {
   uint32_t levels_emitted = 0;
+  // passes_emitted counts the passes sent (machining jobs).
+  uint32_t passes_emitted = 0;
   // run_seconds is the wall time of RunPreparedJob.
   double run_seconds = 0.0;
   // summary is the summary event's content when the job completed.

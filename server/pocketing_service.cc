@@ -432,7 +432,8 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
   // max_unsent_levels events wait; false stops the job.
   bool Emit(Response&& event) {
     std::unique_lock<std::mutex> lock(mu_);
-    if (event.has_level()) {
+    // Levels and pass batches are the bulk of a stream: both wait for room.
+    if (event.has_level() || event.has_passes()) {
       const Clock::time_point give_up = Clock::now() + service_->options_.stall_timeout;
       const size_t max_unsent = std::max<uint32_t>(service_->options_.max_unsent_levels, 1);
       while (!broken_ && !StopRequested() && pending_.size() >= max_unsent) {
@@ -622,6 +623,9 @@ grpc::ServerUnaryReactor* PocketingService::GetServerInfo(grpc::CallbackServerCo
   response->set_default_tolerance(kDefaultTolerance);
   response->set_default_scheme(ToProtoScheme(kDefaultScheme));
   response->set_draining(draining());
+  // "machining": GenerateToolpathRequest.machining is honoured (passes and
+  // coverage are streamed).
+  response->add_features("machining");
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
   reactor->Finish(grpc::Status::OK);
   return reactor;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
@@ -126,6 +127,73 @@ uint64_t LoopPieces(const v1::Loop& loop) {
 
 }  // namespace
 
+void CheckMachining(const v1::MachiningOptions& m, double tool_radius,
+                    std::vector<FieldViolation>* violations) {
+  auto add = [violations](std::string field, std::string description) {
+    violations->push_back({absl::StrCat("machining.", field), std::move(description)});
+  };
+  // A number that must be finite and >= 0.
+  auto non_negative = [&add](const char* field, double v, absl::string_view meaning) {
+    if (!std::isfinite(v)) {
+      add(field, absl::StrCat("must be a finite number, got ", v));
+    } else if (v < 0.0) {
+      add(field, absl::StrCat("must be >= 0 (", meaning, "), got ", Number(v)));
+    }
+  };
+  if (!v1::MachiningOptions::Order_IsValid(m.order())) {
+    add("order", absl::StrCat("unknown order ", static_cast<int>(m.order()),
+                              "; use ORDER_INSIDE_OUT (1), ORDER_OUTSIDE_IN (2), or "
+                              "ORDER_UNSPECIFIED (0) for inside-out"));
+  }
+  if (!v1::CutDirection_IsValid(m.cut_direction())) {
+    add("cut_direction",
+        absl::StrCat("unknown cut direction ", static_cast<int>(m.cut_direction()),
+                     "; use CUT_DIRECTION_CLIMB (1), CUT_DIRECTION_CONVENTIONAL (2), or "
+                     "CUT_DIRECTION_UNSPECIFIED (0) for climb"));
+  }
+  non_negative("stock_to_leave", m.stock_to_leave(), "the material left on the walls");
+  if (m.entry() != v1::ENTRY_KIND_UNSPECIFIED && m.entry() != v1::ENTRY_KIND_HELIX &&
+      m.entry() != v1::ENTRY_KIND_RAMP && m.entry() != v1::ENTRY_KIND_PLUNGE) {
+    add("entry", absl::StrCat("must be ENTRY_KIND_HELIX (4), ENTRY_KIND_RAMP (3), "
+                              "ENTRY_KIND_PLUNGE (2), or ENTRY_KIND_UNSPECIFIED (0) for helix, "
+                              "got ",
+                              static_cast<int>(m.entry())));
+  }
+  const double angle = m.entry_angle();
+  if (!std::isfinite(angle)) {
+    add("entry_angle", absl::StrCat("must be a finite number, got ", angle));
+  } else if (angle != 0.0 && !(angle > 0.0 && angle < std::numbers::pi / 2)) {
+    add("entry_angle", absl::StrCat("must be in (0, pi/2) radians (0: the default ",
+                                    Number(kDefaultEntryAngle), "), got ", Number(angle)));
+  }
+  const double helix = m.helix_radius();
+  if (!std::isfinite(helix)) {
+    add("helix_radius", absl::StrCat("must be a finite number, got ", helix));
+  } else if (helix < 0.0 || (tool_radius > 0.0 && helix > tool_radius)) {
+    add("helix_radius",
+        absl::StrCat("must be in [0, tool_radius]", tool_radius > 0.0 ? " = [0, " : "",
+                     tool_radius > 0.0 ? absl::StrCat(Number(tool_radius), "]") : "",
+                     " (0: tool_radius / 2; at most the tool's radius so the bore has no "
+                     "core), got ",
+                     Number(helix)));
+  }
+  non_negative("entry_depth", m.entry_depth(), "the depth of one entry; 0: ramps not checked");
+  if (m.has_lead_in()) {
+    const double lead_in = m.lead_in();
+    if (!std::isfinite(lead_in)) {
+      add("lead_in", absl::StrCat("must be a finite number, got ", lead_in));
+    } else if (lead_in < 0.0 || (tool_radius > 0.0 && lead_in > 2.0 * tool_radius)) {
+      add("lead_in",
+          absl::StrCat(
+              "must be in [0, 2 * tool_radius]",
+              tool_radius > 0.0 ? absl::StrCat(" = [0, ", Number(2.0 * tool_radius), "]") : "",
+              " (absent: tool_radius), got ", Number(lead_in)));
+    }
+  }
+  non_negative("coverage_resolution", m.coverage_resolution(),
+               "the coverage grid's spacing; 0: min(tool_radius, stepover) / 16");
+}
+
 double LevelCountBound(double max_distance, double tool_radius, double stepover, double h) {
   const double reach = 1.5 * max_distance + 2.0 * h - tool_radius;
   if (!(reach > 0.0)) return 1.0;
@@ -234,6 +302,9 @@ std::vector<FieldViolation> ValidateRequest(const v1::GenerateToolpathRequest& r
       }
     }
   }
+  if (request.has_machining()) {
+    CheckMachining(request.machining(), radius_ok ? radius : -1.0, &scalars);
+  }
   if (request.label().size() > limits.max_label_bytes) {
     scalars.push_back(
         {"label", absl::StrCat("is ", request.label().size(), " bytes; this server's limit is ",
@@ -265,8 +336,12 @@ std::vector<FieldViolation> ValidateRequest(const v1::GenerateToolpathRequest& r
         for (const Segment& s : converted.boundary.segments) bounds.Extend(BoundingBox(s));
         // (Without the grid term: a coarse grid_resolution should not make
         // a sound stepover look absurd; PrepareJob adds it for its cap.)
+        // adapt_stepover may step by as little as stepover / 8.
+        const double step = request.has_machining() && request.machining().adapt_stepover()
+                                ? stepover / 8.0
+                                : stepover;
         const double levels =
-            LevelCountBound(0.5 * std::min(bounds.width(), bounds.height()), radius, stepover, 0.0);
+            LevelCountBound(0.5 * std::min(bounds.width(), bounds.height()), radius, step, 0.0);
         const uint32_t cap = request.max_levels();
         if (levels > limits.max_levels && (cap == 0 || cap > limits.max_levels)) {
           add("stepover",

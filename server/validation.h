@@ -18,6 +18,11 @@
 //  - tolerance: finite, >= 0 (0: kDefaultTolerance), and smaller than
 //    tool_radius (a closure gap as wide as the tool is not a closed loop).
 //  - label: at most RequestLimits::max_label_bytes bytes.
+//  - machining (when set; see CheckMachining): enums known, entry one of
+//    helix, ramp, plunge (or unspecified), stock_to_leave, entry_depth and
+//    coverage_resolution finite and >= 0, entry_angle 0 or in (0, pi/2),
+//    helix_radius in [0, tool_radius], lead_in (when set) in
+//    [0, 2 * tool_radius]. Each violation is "machining.<field>".
 //  - pocket: set; at most RequestLimits::max_segments segment pieces (see
 //    CountSegmentPieces); every segment has a curve; every number in it is
 //    finite; a polyline has at most one bulge per piece.
@@ -29,7 +34,9 @@
 //  - then the level count: a pocket whose outer loop's box has smaller side
 //    d has at most LevelCountBound(d / 2, tool_radius, stepover, h) levels;
 //    unless max_levels caps it, that bound may not exceed
-//    RequestLimits::max_levels (reported on "stepover").
+//    RequestLimits::max_levels (reported on "stepover"); with
+//    machining.adapt_stepover the bound is taken for stepover / 8, the
+//    smallest step it may use.
 //
 // Cost: linear in the request's size, plus CheckPocket's near-linear cost.
 
@@ -90,6 +97,13 @@ uint64_t CountSegmentPieces(const v1::Pocket& pocket);
 // except that a defect of the pocket as a whole (loop -1) with a field names
 // that request field alone ("tolerance").
 std::string PocketDefectPath(const PocketDefect& defect);
+
+// CheckMachining appends to *violations one FieldViolation per machining
+// option out of range ("machining.entry_angle"), each message naming the
+// allowed range. `tool_radius` <= 0 means not known (itself invalid): the
+// checks bounded by it are skipped.
+void CheckMachining(const v1::MachiningOptions& machining, double tool_radius,
+                    std::vector<FieldViolation>* violations);
 
 // ValidateRequest returns every violation of the rules above, in field order
 // (the pocket first, then the scalars); empty when the request is valid. When

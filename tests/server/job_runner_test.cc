@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "absl/strings/str_format.h"
+#include "server/convert.h"
 #include "server/rpc_status.h"
 #include "tests/server/server_test_util.h"
 #include "tests/testing/fixtures.h"
@@ -211,6 +212,158 @@ TEST(JobRunnerTest, PocketNarrowerThanTheToolGivesNoLevelAndAWarning) {
   ASSERT_EQ(got.events.size(), 2u);
   EXPECT_EQ(got.events.back().summary().level_count(), 0u);
   EXPECT_GE(got.events.back().summary().warnings_size(), 1);
+}
+
+// --- Machining.
+
+// MachiningRequest is a 40 x 30 rectangle with a circular island, tool radius
+// 2, stepover 3, with the given plan options.
+v1::GenerateToolpathRequest MachiningRequest(const v1::MachiningOptions& machining) {
+  v1::GenerateToolpathRequest request = RectangleRequest(40, 30, 2.0, 3.0, 0.0, v1::SCHEME_EXACT);
+  *request.mutable_pocket()->add_islands() = CircleProto(20, 15, 4);
+  *request.mutable_machining() = machining;
+  return request;
+}
+
+TEST(JobRunnerTest, WithoutMachiningNoPassesAndNoMachiningSummary) {
+  v1::GenerateToolpathRequest request = MachiningRequest(v1::MachiningOptions());
+  request.clear_machining();
+  const Events plain = RunRequest(request);
+  ASSERT_TRUE(plain.status.ok()) << plain.status.error_message();
+  for (const v1::GenerateToolpathResponse& e : plain.events) EXPECT_FALSE(e.has_passes());
+  EXPECT_FALSE(plain.events.back().summary().has_machining());
+  EXPECT_EQ(plain.outcome.passes_emitted, 0u);
+}
+
+// The passes events are core's plan, converted exactly: every pass, link and
+// entry of GenerateMachiningPlan run on the same prepared job, in order.
+TEST(JobRunnerTest, MachiningEventsAreCorePlan) {
+  v1::MachiningOptions m;
+  m.set_order(v1::MachiningOptions::ORDER_OUTSIDE_IN);
+  m.set_entry(v1::ENTRY_KIND_HELIX);
+  m.set_finish_pass(true);
+  m.set_stock_to_leave(0.5);
+  const v1::GenerateToolpathRequest request = MachiningRequest(m);
+  const Events got = RunRequest(request);
+  ASSERT_TRUE(got.status.ok()) << got.status.error_message();
+
+  PreparedJob job;
+  ASSERT_TRUE(PrepareJob(request, JobLimits(), "job-1", &job).ok());
+  ASSERT_TRUE(job.machining.has_value());
+  EXPECT_EQ(job.machining->order, MachiningOrder::kOutsideIn);
+  EXPECT_EQ(job.machining->entry_angle, kDefaultEntryAngle);
+  EXPECT_EQ(job.machining->lead_in, -1.0);  // absent: core's default R
+  std::vector<OffsetLevel> levels;
+  std::vector<MachiningPass> passes;
+  std::vector<bool> is_level;  // core's sink calls in order
+  absl::StatusOr<MachiningSummary> plan = GenerateMachiningPlan(
+      job.boundary, job.options, *job.machining, job.grid,
+      [&](OffsetLevel&& level) {
+        levels.push_back(std::move(level));
+        is_level.push_back(true);
+        return true;
+      },
+      [&](std::vector<MachiningPass>&& batch) {
+        for (MachiningPass& p : batch) passes.push_back(std::move(p));
+        is_level.push_back(false);
+        return true;
+      });
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  ASSERT_GE(passes.size(), 4u);
+
+  // accepted, then the sink calls in core's order, then the summary.
+  ASSERT_EQ(got.events.size(), is_level.size() + 2);
+  std::vector<const v1::MachiningPass*> sent;
+  size_t level = 0;
+  for (size_t k = 0; k < is_level.size(); ++k) {
+    const v1::GenerateToolpathResponse& e = got.events[k + 1];
+    ASSERT_EQ(e.has_level(), is_level[k]) << "event " << k + 1;
+    if (e.has_level()) {
+      testing::ExpectLevelEqual(e.level(), levels[level++]);
+    } else {
+      ASSERT_TRUE(e.has_passes());
+      for (const v1::MachiningPass& p : e.passes().passes()) sent.push_back(&p);
+    }
+  }
+  ASSERT_EQ(sent.size(), passes.size());
+  EXPECT_EQ(got.outcome.passes_emitted, passes.size());
+  for (size_t i = 0; i < passes.size(); ++i) {
+    const v1::MachiningPass& p = *sent[i];
+    const MachiningPass& want = passes[i];
+    EXPECT_EQ(p.index(), i);
+    EXPECT_EQ(p.kind(), ToProtoPassKind(want.kind));
+    EXPECT_EQ(p.level(), want.level);
+    EXPECT_EQ(p.contour(), want.contour);
+    EXPECT_EQ(p.offset(), want.offset);
+    EXPECT_EQ(p.closed(), want.closed);
+    EXPECT_EQ(p.is_hole(), want.is_hole);
+    EXPECT_EQ(p.reversed(), want.reversed);
+    ASSERT_EQ(p.points_size(), static_cast<int>(want.points.size()));
+    for (int k = 0; k < p.points_size(); ++k) {
+      EXPECT_EQ(p.points(k).x(), want.points[k].x);
+      EXPECT_EQ(p.points(k).y(), want.points[k].y);
+    }
+    ASSERT_EQ(p.segments_size(), static_cast<int>(want.segments.size()));
+    for (int k = 0; k < p.segments_size(); ++k) {
+      v1::Segment expected;
+      ToProtoSegment(want.segments[k], &expected);
+      EXPECT_EQ(p.segments(k).SerializeAsString(), expected.SerializeAsString());
+    }
+    EXPECT_EQ(p.link().kind(), ToProtoLinkKind(want.link.kind));
+    EXPECT_EQ(p.link().from().x(), want.link.from.x);
+    EXPECT_EQ(p.link().to().y(), want.link.to.y);
+    EXPECT_EQ(p.entry().kind(), ToProtoEntryKind(want.entry.kind));
+    if (want.entry.kind == EntryKind::kHelix) {
+      EXPECT_EQ(p.entry().center().x(), want.entry.center.x);
+      EXPECT_EQ(p.entry().radius(), want.entry.radius);
+      EXPECT_EQ(p.entry().counter_clockwise(), want.entry.counter_clockwise);
+    }
+  }
+  // The summary carries the plan's counts and coverage.
+  const v1::JobSummary& summary = got.events.back().summary();
+  ASSERT_TRUE(summary.has_machining());
+  const v1::MachiningSummary& ms = summary.machining();
+  EXPECT_EQ(ms.roughing_passes(), plan->roughing_passes);
+  EXPECT_EQ(ms.finish_passes(), plan->finish_passes);
+  EXPECT_GE(ms.finish_passes(), 2u);  // around the wall and around the island
+  EXPECT_EQ(ms.stay_down_links(), plan->stay_down_links);
+  EXPECT_EQ(ms.retracts(), plan->retracts);
+  EXPECT_EQ(ms.stay_down_links() + ms.retracts(), passes.size());
+  EXPECT_EQ(ms.helix_entries(), plan->helix_entries);
+  EXPECT_EQ(ms.offsets_size(), static_cast<int>(levels.size()));
+  EXPECT_EQ(ms.offsets(0), 2.5);  // R + stock
+  EXPECT_EQ(ms.stepovers_size(), static_cast<int>(levels.size()) - 1);
+  for (double step : ms.stepovers()) EXPECT_NEAR(step, 3.0, 1e-12);
+  EXPECT_EQ(ms.coverage().residual_area(), plan->coverage.residual_area);
+  EXPECT_EQ(ms.coverage().regions_size(), static_cast<int>(plan->coverage.regions.size()));
+  EXPECT_EQ(ms.coverage().grid_width(), plan->coverage.grid.width);
+  EXPECT_EQ(summary.level_count(), levels.size());
+}
+
+TEST(JobRunnerTest, MachiningPassSinkRefusalCancels) {
+  v1::MachiningOptions m;
+  m.set_order(v1::MachiningOptions::ORDER_OUTSIDE_IN);
+  int passes_events = 0;
+  const grpc::Status status =
+      RunJob(MachiningRequest(m), JobLimits(), "job-1", [&](v1::GenerateToolpathResponse&& e) {
+        if (!e.has_passes()) return true;
+        ++passes_events;
+        return false;
+      });
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::CANCELLED) << status.error_message();
+  EXPECT_EQ(passes_events, 1);
+}
+
+TEST(JobRunnerTest, MachiningOptionOutOfRangeGivesBadRequest) {
+  v1::MachiningOptions m;
+  m.set_helix_radius(5.0);  // beyond tool_radius 2
+  const Events got = RunRequest(MachiningRequest(m));
+  EXPECT_EQ(got.status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_TRUE(got.events.empty());
+  const std::optional<google::rpc::BadRequest> bad = FindBadRequest(got.status);
+  ASSERT_TRUE(bad.has_value());
+  ASSERT_EQ(bad->field_violations_size(), 1);
+  EXPECT_EQ(bad->field_violations(0).field(), "machining.helix_radius");
 }
 
 }  // namespace

@@ -12,11 +12,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <functional>
 #include <limits>
+#include <numbers>
 #include <string>
 #include <thread>
 #include <vector>
@@ -179,6 +181,8 @@ TEST_F(ServiceTest, GetServerInfoStatesTheLimits) {
   EXPECT_EQ(info.default_tolerance(), kDefaultTolerance);
   EXPECT_EQ(info.default_scheme(), v1::SCHEME_EXACT);
   EXPECT_FALSE(info.draining());
+  ASSERT_EQ(info.features_size(), 1);
+  EXPECT_EQ(info.features(0), "machining");
 }
 
 TEST_F(ServiceTest, HealthIsServing) {
@@ -287,6 +291,15 @@ std::vector<ValidationCase> ValidationCases() {
       {"tolerance_negative", [](R* r) { r->set_tolerance(-1e-3); }, "tolerance"},
       {"tolerance_infinite", [](R* r) { r->set_tolerance(kInf); }, "tolerance"},
       {"tolerance_not_below_tool_radius", [](R* r) { r->set_tolerance(1.0); }, "tolerance"},
+      {"machining_entry_angle_right_angle",
+       [](R* r) { r->mutable_machining()->set_entry_angle(std::numbers::pi / 2); },
+       "machining.entry_angle"},
+      {"machining_helix_radius_beyond_tool",
+       [](R* r) { r->mutable_machining()->set_helix_radius(1.01); }, "machining.helix_radius"},
+      {"machining_stock_negative", [](R* r) { r->mutable_machining()->set_stock_to_leave(-1); },
+       "machining.stock_to_leave"},
+      {"machining_entry_none", [](R* r) { r->mutable_machining()->set_entry(v1::ENTRY_KIND_NONE); },
+       "machining.entry"},
       {"label_too_long", [](R* r) { r->set_label(std::string(kDefaultMaxLabelBytes + 1, 'a')); },
        "label"},
       {"pocket_missing", [](R* r) { r->clear_pocket(); }, "pocket"},
@@ -739,6 +752,181 @@ TEST_F(ServiceTest, FirstLevelArrivesLongBeforeTheJobEnds) {
   ASSERT_GE(levels, 10u);
   ASSERT_GT(stream.first_level_seconds, 0.0);
   EXPECT_LT(stream.first_level_seconds, 0.5 * stream.total_seconds);
+}
+
+// --- Machining.
+
+// SquarePlan runs the 50 x 50 square at R 5, S 9.5 (S slightly below 2R: the
+// corners of every gap between levels keep a cusp) with plunge entries (no
+// helix bore cuts into a cusp) and the given clear_residuals.
+StreamResult SquarePlan(v1::PocketingService::Stub& stub, bool clear_residuals) {
+  v1::GenerateToolpathRequest request = RectangleRequest(50, 50, 5.0, 9.5, 0.0, v1::SCHEME_EXACT);
+  request.mutable_machining()->set_entry(v1::ENTRY_KIND_PLUNGE);
+  request.mutable_machining()->set_clear_residuals(clear_residuals);
+  request.mutable_machining()->set_entry_depth(2.0);
+  return testing::RunStream(stub, request);
+}
+
+// ExpectWholePlan checks the stream's shape and the links: accepted first,
+// summary last, levels and passes between, pass indices 0, 1, ... in order;
+// the first pass is reached by a retract; each link goes from the previous
+// pass's end to this pass's start; the counts add up.
+void ExpectWholePlan(const StreamResult& stream) {
+  ASSERT_TRUE(stream.status.ok()) << stream.status.error_message();
+  ASSERT_GE(stream.events.size(), 3u);
+  ASSERT_TRUE(stream.events.front().has_accepted());
+  ASSERT_TRUE(stream.events.back().has_summary());
+  std::vector<const v1::MachiningPass*> passes;
+  for (size_t k = 1; k + 1 < stream.events.size(); ++k) {
+    const v1::GenerateToolpathResponse& e = stream.events[k];
+    ASSERT_TRUE(e.has_level() || e.has_passes()) << "event " << k;
+    if (!e.has_passes()) continue;
+    for (const v1::MachiningPass& p : e.passes().passes()) passes.push_back(&p);
+  }
+  ASSERT_FALSE(passes.empty());
+  uint32_t stay_down = 0, retracts = 0;
+  for (size_t i = 0; i < passes.size(); ++i) {
+    const v1::MachiningPass& p = *passes[i];
+    EXPECT_EQ(p.index(), i);
+    ASSERT_GE(p.points_size(), 2);
+    EXPECT_EQ(p.link().to().x(), p.points(0).x());
+    EXPECT_EQ(p.link().to().y(), p.points(0).y());
+    if (i == 0) {
+      EXPECT_EQ(p.link().kind(), v1::LINK_KIND_RETRACT);
+    } else {
+      const v1::MachiningPass& q = *passes[i - 1];
+      const v1::Point& end = q.closed() ? q.points(0) : q.points(q.points_size() - 1);
+      EXPECT_EQ(p.link().from().x(), end.x()) << "pass " << i;
+      EXPECT_EQ(p.link().from().y(), end.y()) << "pass " << i;
+    }
+    if (p.link().kind() == v1::LINK_KIND_STAY_DOWN) {
+      ++stay_down;
+      EXPECT_EQ(p.entry().kind(), v1::ENTRY_KIND_NONE);
+    } else {
+      ASSERT_EQ(p.link().kind(), v1::LINK_KIND_RETRACT);
+      ++retracts;
+    }
+  }
+  const v1::MachiningSummary& m = stream.events.back().summary().machining();
+  EXPECT_EQ(m.stay_down_links(), stay_down);
+  EXPECT_EQ(m.retracts(), retracts);
+  EXPECT_EQ(m.roughing_passes() + m.residual_passes() + m.finish_passes(), passes.size());
+}
+
+TEST_F(ServiceTest, MachiningSquareNearTwoRReportsTheCornerResidual) {
+  Start(testing::TestServerOptions(1, 1));
+  const StreamResult stream = SquarePlan(*stub_, false);
+  ExpectWholePlan(stream);
+  ASSERT_TRUE(stream.events.back().summary().has_machining());
+  const v1::MachiningSummary& m = stream.events.back().summary().machining();
+  const v1::Coverage& c = m.coverage();
+  EXPECT_EQ(m.residual_passes(), 0u);
+  EXPECT_GT(c.residual_area(), 0.0);
+  // Levels at 5, 14.5, 24 (the centre is 25 deep): a cusp at each of the
+  // four corners of each gap between levels, on the square's diagonals.
+  // On the diagonal at (t, t) from the centre, between levels of half-sides
+  // a > b, the nearest toolpath is the outer level's side (a - t away) or the
+  // inner level's corner ((t - b)·sqrt(2) away): the cusp is deepest where
+  // they are equal, t = (a + b·sqrt(2)) / (1 + sqrt(2)).
+  std::vector<double> half_sides;
+  for (const v1::GenerateToolpathResponse& e : stream.events) {
+    if (e.has_level()) half_sides.push_back(25.0 - e.level().offset());
+  }
+  ASSERT_EQ(half_sides.size(), 3u);
+  ASSERT_EQ(c.regions_size(), 4 * static_cast<int>(half_sides.size() - 1));
+  double area = 0.0;
+  for (const v1::ResidualRegion& region : c.regions()) {
+    const double dx = region.deepest_point().x() - 25, dy = region.deepest_point().y() - 25;
+    EXPECT_NEAR(std::abs(dx), std::abs(dy), 0.1);
+    double nearest = 1e300;
+    for (size_t k = 1; k < half_sides.size(); ++k) {
+      const double t = (half_sides[k - 1] + half_sides[k] * std::sqrt(2.0)) / (1 + std::sqrt(2.0));
+      nearest = std::min(nearest, std::abs(std::abs(dx) - t));
+    }
+    EXPECT_LT(nearest, 0.1) << "deepest point (" << dx << ", " << dy << ") from the centre";
+    EXPECT_GT(region.area(), 0.0);
+    EXPECT_GT(region.cusp_height(), 0.0);
+    EXPECT_GE(region.sample_count(), 1u);
+    ASSERT_GE(region.outline_size(), 1);
+    for (const v1::Point& p : region.outline(0).points()) {
+      EXPECT_GE(p.x(), region.bounds_min().x());
+      EXPECT_LE(p.x(), region.bounds_max().x());
+      EXPECT_GE(p.y(), region.bounds_min().y());
+      EXPECT_LE(p.y(), region.bounds_max().y());
+    }
+    area += region.area();
+  }
+  EXPECT_NEAR(area, c.residual_area(), 1e-9 * c.residual_area());
+  // There the distance is (a - b)·sqrt(2) / (1 + sqrt(2)) = S(2 - sqrt 2);
+  // less R.
+  EXPECT_NEAR(c.max_cusp_height(), 9.5 * (2.0 - std::sqrt(2.0)) - 5.0, 0.01);
+  EXPECT_GT(c.grid_width(), 0u);
+  EXPECT_GT(c.checked_nodes(), 0u);
+  EXPECT_GE(m.coverage_seconds(), 0.0);
+  ASSERT_GE(m.stepovers_size(), 1);
+  for (double step : m.stepovers()) EXPECT_NEAR(step, 9.5, 1e-12);
+}
+
+TEST_F(ServiceTest, MachiningClearResidualsLeavesNoResidual) {
+  Start(testing::TestServerOptions(1, 1));
+  const StreamResult stream = SquarePlan(*stub_, true);
+  ExpectWholePlan(stream);
+  const v1::MachiningSummary& m = stream.events.back().summary().machining();
+  EXPECT_EQ(m.coverage().residual_area(), 0.0);
+  EXPECT_EQ(m.coverage().regions_size(), 0);
+  EXPECT_EQ(m.coverage().max_cusp_height(), 0.0);
+  EXPECT_GE(m.residual_passes(), 8u);
+  EXPECT_GE(m.clearing_rounds(), 1u);
+  // Residual passes come after every roughing pass and are open paths.
+  bool seen_residual = false;
+  for (const v1::GenerateToolpathResponse& e : stream.events) {
+    if (!e.has_passes()) continue;
+    for (const v1::MachiningPass& p : e.passes().passes()) {
+      if (p.kind() == v1::PASS_KIND_RESIDUAL) {
+        seen_residual = true;
+        EXPECT_FALSE(p.closed());
+      }
+      if (seen_residual) {
+        EXPECT_NE(p.kind(), v1::PASS_KIND_ROUGHING);
+      }
+    }
+  }
+  EXPECT_TRUE(seen_residual);
+}
+
+TEST_F(ServiceTest, MachiningEmbeddedRunJobGivesTheSameEventsAsTheServer) {
+  Start(testing::TestServerOptions(1, 1));
+  v1::GenerateToolpathRequest request = RectangleRequest(30, 20, 1.0, 1.5, 0.0, v1::SCHEME_EXACT);
+  *request.mutable_pocket()->add_islands() = CircleProto(15, 10, 3);
+  request.mutable_machining()->set_order(v1::MachiningOptions::ORDER_OUTSIDE_IN);
+  request.mutable_machining()->set_clear_residuals(true);
+  const StreamResult remote = testing::RunStream(*stub_, request);
+  ExpectWholePlan(remote);
+  std::vector<v1::GenerateToolpathResponse> embedded;
+  JobLimits limits;
+  limits.max_grid_nodes = testing::TestServerOptions(1, 1).limits.max_grid_nodes;
+  const grpc::Status status = RunJob(request, limits, remote.events.front().accepted().job_id(),
+                                     [&embedded](v1::GenerateToolpathResponse&& e) {
+                                       embedded.push_back(std::move(e));
+                                       return true;
+                                     });
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  ASSERT_EQ(embedded.size(), remote.events.size());
+  for (size_t i = 0; i + 1 < embedded.size(); ++i) {
+    EXPECT_EQ(embedded[i].SerializeAsString(), remote.events[i].SerializeAsString()) << i;
+  }
+  // Summaries differ only in timings.
+  v1::JobSummary a = embedded.back().summary(), b = remote.events.back().summary();
+  for (v1::JobSummary* s : {&a, &b}) {
+    s->clear_queue_seconds();
+    s->clear_initialize_seconds();
+    s->clear_march_seconds();
+    s->clear_contour_seconds();
+    s->clear_total_seconds();
+    s->mutable_machining()->clear_coverage_seconds();
+    s->mutable_machining()->clear_plan_seconds();
+  }
+  EXPECT_EQ(a.SerializeAsString(), b.SerializeAsString());
 }
 
 }  // namespace

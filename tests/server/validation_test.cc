@@ -9,9 +9,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <numbers>
 #include <string>
 #include <variant>
+#include <vector>
 
 #include "server/rpc_status.h"
 #include "tests/server/server_test_util.h"
@@ -90,6 +93,96 @@ TEST(ValidateRequestTest, NoGeometryCheckWithABadTolerance) {
   const std::vector<FieldViolation> v = ValidateRequest(request, RequestLimits());
   ASSERT_EQ(v.size(), 1u);
   EXPECT_EQ(v[0].field, "tolerance");
+}
+
+// --- Machining options: one bad value each, named by its path, the message
+// stating the allowed range (tool_radius 1 in the base request).
+
+struct MachiningCase {
+  const char* name;
+  std::function<void(v1::MachiningOptions*)> mutate;
+  const char* field;
+  const char* range;  // a substring of the description
+};
+
+std::vector<MachiningCase> MachiningCases() {
+  using M = v1::MachiningOptions;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  return {
+      {"order_unknown", [](M* m) { m->set_order(static_cast<M::Order>(3)); }, "machining.order",
+       "ORDER_OUTSIDE_IN"},
+      {"cut_direction_unknown",
+       [](M* m) { m->set_cut_direction(static_cast<v1::CutDirection>(-1)); },
+       "machining.cut_direction", "CUT_DIRECTION_CONVENTIONAL"},
+      {"stock_negative", [](M* m) { m->set_stock_to_leave(-0.1); }, "machining.stock_to_leave",
+       ">= 0"},
+      {"stock_nan", [nan](M* m) { m->set_stock_to_leave(nan); }, "machining.stock_to_leave",
+       "finite"},
+      {"entry_none", [](M* m) { m->set_entry(v1::ENTRY_KIND_NONE); }, "machining.entry",
+       "ENTRY_KIND_HELIX"},
+      {"entry_unknown", [](M* m) { m->set_entry(static_cast<v1::EntryKind>(9)); },
+       "machining.entry", "ENTRY_KIND_RAMP"},
+      {"entry_angle_negative", [](M* m) { m->set_entry_angle(-0.1); }, "machining.entry_angle",
+       "(0, pi/2)"},
+      {"entry_angle_right", [](M* m) { m->set_entry_angle(std::numbers::pi / 2); },
+       "machining.entry_angle", "(0, pi/2)"},
+      {"entry_angle_inf", [inf](M* m) { m->set_entry_angle(inf); }, "machining.entry_angle",
+       "finite"},
+      {"helix_radius_beyond_tool", [](M* m) { m->set_helix_radius(1.5); }, "machining.helix_radius",
+       "[0, 1]"},
+      {"helix_radius_negative", [](M* m) { m->set_helix_radius(-0.5); }, "machining.helix_radius",
+       "[0, 1]"},
+      {"entry_depth_negative", [](M* m) { m->set_entry_depth(-2); }, "machining.entry_depth",
+       ">= 0"},
+      {"lead_in_beyond_diameter", [](M* m) { m->set_lead_in(2.5); }, "machining.lead_in", "[0, 2]"},
+      {"lead_in_negative", [](M* m) { m->set_lead_in(-1); }, "machining.lead_in", "[0, 2]"},
+      {"coverage_resolution_negative", [](M* m) { m->set_coverage_resolution(-0.01); },
+       "machining.coverage_resolution", ">= 0"},
+  };
+}
+
+class MachiningValidationTest : public ::testing::TestWithParam<MachiningCase> {};
+
+TEST_P(MachiningValidationTest, NamesTheOptionAndItsRange) {
+  v1::GenerateToolpathRequest request = RectangleRequest(10, 8, 1, 1, 0.1);
+  request.mutable_machining();
+  ASSERT_TRUE(ValidateRequest(request, RequestLimits()).empty()) << "the base is valid";
+  GetParam().mutate(request.mutable_machining());
+  const std::vector<FieldViolation> v = ValidateRequest(request, RequestLimits());
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_EQ(v[0].field, GetParam().field);
+  EXPECT_NE(v[0].description.find(GetParam().range), std::string::npos) << v[0].description;
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryOption, MachiningValidationTest,
+                         ::testing::ValuesIn(MachiningCases()),
+                         [](const auto& info) { return std::string(info.param.name); });
+
+TEST(ValidateRequestTest, MachiningBoundariesAreAccepted) {
+  v1::GenerateToolpathRequest request = RectangleRequest(10, 8, 1, 1, 0.1);
+  v1::MachiningOptions* m = request.mutable_machining();
+  m->set_order(v1::MachiningOptions::ORDER_OUTSIDE_IN);
+  m->set_cut_direction(v1::CUT_DIRECTION_CONVENTIONAL);
+  m->set_entry(v1::ENTRY_KIND_PLUNGE);
+  m->set_helix_radius(1.0);  // = tool_radius
+  m->set_lead_in(2.0);       // = 2 * tool_radius
+  m->set_lead_in(0.0);
+  m->set_entry_angle(1.5);
+  EXPECT_TRUE(ValidateRequest(request, RequestLimits()).empty());
+}
+
+TEST(ValidateRequestTest, AdaptStepoverCountsLevelsAtAnEighthOfTheStepover) {
+  // 200 x 200 at R 1, S 1: about 151 levels; adapt_stepover may need 8 times
+  // as many, beyond a limit of 1000.
+  v1::GenerateToolpathRequest request = RectangleRequest(200, 200, 1, 1, 0.0);
+  RequestLimits limits;
+  limits.max_levels = 1000;
+  EXPECT_TRUE(ValidateRequest(request, limits).empty());
+  request.mutable_machining()->set_adapt_stepover(true);
+  const std::vector<FieldViolation> v = ValidateRequest(request, limits);
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_EQ(v[0].field, "stepover");
 }
 
 TEST(BadRequestStatusTest, CarriesEveryViolationUpToTheCap) {
