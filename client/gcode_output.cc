@@ -2,8 +2,11 @@
 
 #include "client/gcode_output.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <utility>
+#include <vector>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
@@ -156,9 +159,127 @@ class ProgramWriter {
     RapidZ(options_.safe_z);
   }
 
+  // PlanPass cuts one machining pass at depth `z` (> 0, below the stock top)
+  // whose layer starts at `z_top` (the previous layer's floor, 0 for the
+  // first), with its link and entry: `retract` forces a retract link (the
+  // first pass of a layer). Ends at the pass's end, at depth.
+  void PlanPass(const v1::MachiningPass& p, double z_top, double z, bool retract) {
+    if (p.points_size() == 0) return;
+    const Vec2 start = ToVec2(p.points(0));
+    if (retract || p.link().kind() != v1::LINK_KIND_STAY_DOWN) {
+      RapidZ(options_.safe_z);
+      Rapid(start);
+      Plunge(-z_top);
+      Entry(p, z_top, z);
+    } else {
+      // Stay down: a straight feed move at depth to the next start.
+      CutTo(start);
+    }
+    for (const v1::Segment& s : p.segments()) {
+      const Vec2 from = internal::StartPoint(s);
+      if (Distance(Round(from), pos_) > quantum_) CutTo(from);
+      CutSegment(s);
+    }
+    if (p.segments_size() == 0) {
+      for (int i = 1; i < p.points_size(); ++i) CutTo(ToVec2(p.points(i)));
+    }
+    if (p.closed()) {
+      CutTo(start);
+    } else {
+      CutTo(ToVec2(p.points(p.points_size() - 1)));
+    }
+  }
+
   std::string& out() { return out_; }
 
  private:
+  // Entry goes down from -z_top to -z at the pass's start (the current
+  // position) as the pass's entry says: a helix (G2/G3 with Z, whole turns
+  // at no more than the entry's slope, then one flat turn at depth), a ramp
+  // (G1 with Z out along the pass and back, at no more than the slope), or
+  // straight down (plunge, and ENTRY_KIND_NONE onto material already cut).
+  void Entry(const v1::MachiningPass& p, double z_top, double z) {
+    const v1::MachiningPass::Entry& e = p.entry();
+    const double depth = z - z_top;
+    const double slope = std::tan(e.angle());
+    if (depth <= 0.0) return;
+    if (e.kind() == v1::ENTRY_KIND_HELIX && e.radius() > 2.0 * quantum_ && slope > 0.0) {
+      const Vec2 c = ToVec2(e.center());
+      const double r = e.radius();
+      const double a0 = std::atan2(pos_.y - c.y, pos_.x - c.x);
+      const double turns = std::max(1.0, std::ceil(depth / slope / (2.0 * kPi * r) - 1e-9));
+      const double sign = e.counter_clockwise() ? 1.0 : -1.0;
+      // Half turns: each piece descends depth / (2 * turns).
+      const int pieces = static_cast<int>(2.0 * turns);
+      for (int i = 1; i <= pieces + 2; ++i) {
+        const double a = a0 + sign * kPi * i;
+        const double zi = i <= pieces ? z_top + depth * i / pieces : z;
+        HelixPiece(c, c + r * Vec2{std::cos(a), std::sin(a)}, sign > 0, -zi);
+      }
+      return;
+    }
+    if (e.kind() == v1::ENTRY_KIND_RAMP && slope > 0.0) {
+      std::vector<Vec2> path;
+      for (const v1::Point& q : p.points()) path.push_back(ToVec2(q));
+      if (p.closed()) path.push_back(path.front());
+      double length = 0.0;
+      for (size_t i = 1; i < path.size(); ++i) length += Distance(path[i - 1], path[i]);
+      double leg = e.ramp_length() > 0.0 ? e.ramp_length() : 0.5 * depth / slope;
+      leg = std::min(leg, length);
+      if (leg > 2.0 * quantum_) {
+        // Legs out and back, an even count so the ramp ends at the start,
+        // each descending at most leg * slope.
+        int legs = static_cast<int>(std::ceil(depth / (leg * slope) - 1e-9));
+        legs = std::max(2, legs + (legs % 2));
+        for (int k = 1; k <= legs; ++k) {
+          RampLeg(path, leg, k % 2 == 1, -(z_top + depth * (k - 1) / legs),
+                  -(z_top + depth * k / legs));
+        }
+        return;
+      }
+    }
+    Plunge(-z);
+  }
+
+  // HelixPiece cuts the arc about `center` from the current position to
+  // `end` (at most a half turn) going down to `z`.
+  void HelixPiece(Vec2 center, Vec2 end, bool counter_clockwise, double z) {
+    const Vec2 q = Round(end);
+    const Vec2 ij = center - pos_;
+    pos_ = q;
+    Line(absl::StrCat(counter_clockwise ? "G3" : "G2", " X", Number(q.x), " Y", Number(q.y), " Z",
+                      Number(z), " I", Number(ij.x), " J", Number(ij.y), Feed()));
+  }
+
+  // RampLeg walks the first `leg` of `path` (out from path[0] when `out`,
+  // else back to it) with Z going linearly from z0 to z1.
+  void RampLeg(const std::vector<Vec2>& path, double leg, bool out, double z0, double z1) {
+    std::vector<std::pair<Vec2, double>> stops;  // point, distance along path
+    double walked = 0.0;
+    stops.push_back({path[0], 0.0});
+    for (size_t i = 1; i < path.size() && walked < leg; ++i) {
+      const double d = Distance(path[i - 1], path[i]);
+      if (walked + d >= leg) {
+        const double t = d > 0.0 ? (leg - walked) / d : 0.0;
+        stops.push_back({path[i - 1] + t * (path[i] - path[i - 1]), leg});
+        walked = leg;
+        break;
+      }
+      walked += d;
+      stops.push_back({path[i], walked});
+    }
+    if (!out) {
+      std::reverse(stops.begin(), stops.end());
+      for (auto& [point, along] : stops) along = leg - along;
+    }
+    for (size_t i = 1; i < stops.size(); ++i) {
+      const double zi = z0 + (z1 - z0) * stops[i].second / leg;
+      const Vec2 q = Round(stops[i].first);
+      pos_ = q;
+      Line(absl::StrCat("G1 X", Number(q.x), " Y", Number(q.y), " Z", Number(zi), Feed()));
+    }
+  }
+
   const GcodeOptions& options_;
   double quantum_;
   std::string out_;
@@ -216,14 +337,22 @@ absl::StatusOr<std::string> WriteGcodeJobs(const std::vector<ToolpathJobView>& j
   if (options.decimals < 1 || options.decimals > 8) {
     return absl::InvalidArgumentError("decimals must be in 1..8");
   }
-  // Each job's levels in stream order.
+  // Each job's levels (and passes) in stream order.
   std::vector<std::vector<const v1::OffsetLevel*>> levels(jobs.size());
-  size_t level_count = 0, contours = 0;
+  std::vector<std::vector<const v1::MachiningPass*>> plans(jobs.size());
+  size_t level_count = 0, contours = 0, pass_count = 0, stay_down = 0, retracts = 0;
   for (size_t j = 0; j < jobs.size(); ++j) {
     if (jobs[j].request == nullptr || jobs[j].responses == nullptr) {
       return absl::InvalidArgumentError("a job without request or responses");
     }
     for (const v1::GenerateToolpathResponse& r : *jobs[j].responses) {
+      if (r.has_passes()) {
+        for (const v1::MachiningPass& p : r.passes().passes()) {
+          plans[j].push_back(&p);
+          ++pass_count;
+          (p.link().kind() == v1::LINK_KIND_STAY_DOWN ? stay_down : retracts) += 1;
+        }
+      }
       if (!r.has_level()) continue;
       levels[j].push_back(&r.level());
       contours += r.level().contours_size();
@@ -253,6 +382,10 @@ absl::StatusOr<std::string> WriteGcodeJobs(const std::vector<ToolpathJobView>& j
   w.Line(
       Comment(absl::StrFormat("%d levels, %d contours, %d pass%s to depth %s", level_count,
                               contours, passes, passes == 1 ? "" : "es", w.Number(options.depth))));
+  if (pass_count > 0) {
+    w.Line(Comment(absl::StrFormat("machining plan: %d passes, %d stay-down links, %d retracts",
+                                   pass_count, stay_down, retracts)));
+  }
   w.Line(options.unit == LengthUnit::kInch ? "G20" : "G21");
   w.Line(linuxcnc ? "G90 G17 G94 G40 G49 G91.1" : "G90 G17 G94");
   if (linuxcnc) w.Line(absl::StrCat("G64 P", w.Number(options.arc_tolerance)));
@@ -267,6 +400,16 @@ absl::StatusOr<std::string> WriteGcodeJobs(const std::vector<ToolpathJobView>& j
       const double z = options.depth * pass / passes;
       if (passes > 1)
         w.Line(Comment(absl::StrFormat("pass %d of %d, Z -%s", pass, passes, w.Number(z))));
+      if (!plans[j].empty()) {
+        // A machining plan is the whole toolpath: its passes, links and
+        // entries, the levels only as its source.
+        const double z_top = options.depth * (pass - 1) / passes;
+        for (size_t i = 0; i < plans[j].size(); ++i) {
+          w.PlanPass(*plans[j][i], z_top, z, i == 0);
+        }
+        w.RapidZ(options.safe_z);
+        continue;
+      }
       for (const v1::OffsetLevel* level : levels[j]) {
         w.Line(Comment(
             absl::StrFormat("level %u, offset %s", level->index(), w.Number(level->offset()))));

@@ -12,6 +12,18 @@
 //            G0 Z<safe>, G0 X Y (the contour's start), G1 Z<pass depth>
 //            F<plunge>, the contour at F<feed> back to its start, G0 Z<safe>.
 //   footer   M5 when the spindle was started, M2.
+// A job whose stream has passes (a machining plan, GenerateToolpathRequest.
+// machining) is written from its passes instead of its levels, per step-down
+// layer the whole plan in cut order:
+//            first pass and every pass after a retract link: G0 Z<safe>,
+//            G0 X Y (the start), G1 Z<layer top> F<plunge>, then the entry
+//            down to the layer's depth: helix as G2/G3 with Z (whole turns at
+//            no more than the entry's angle, then one flat turn at depth),
+//            ramp as G1 with Z out along the pass and back (legs at no more
+//            than the angle), plunge (and ENTRY_KIND_NONE) as G1 Z;
+//            a stay-down link: G1 X Y at depth to the pass's start;
+//            the pass along its segments (G1/G2/G3), closed passes back to
+//            their start; after the layer's last pass G0 Z<safe>.
 // A contour is cut along its segments when it has them (SCHEME_EXACT): lines
 // as G1, arcs and bulge pieces as G2 (clockwise) / G3 (counter-clockwise)
 // with I J relative to the arc's start (the default in both grbl and

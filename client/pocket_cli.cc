@@ -185,6 +185,110 @@ std::vector<Flag> Flags() {
         p->label = std::string(v);
         return absl::OkStatus();
       });
+  // Machining plan.
+  auto plan = [](PocketInvocation* p) -> v1::MachiningOptions& {
+    if (!p->machining) p->machining.emplace();
+    return *p->machining;
+  };
+  add("plan", nullptr, kGen, "machining",
+      "ask for a machining plan with every default (inside-out, climb, helix entries): the "
+      "passes in cut order with their links and entries, the coverage in the summary, and a "
+      "G-code program written from the passes. Any flag of this section implies it",
+      [plan](absl::string_view, PocketInvocation* p) {
+        plan(p);
+        return absl::OkStatus();
+      });
+  add("order", "inside-out|outside-in", kGen, "machining",
+      "the order of the regions: inside-out (each region after the ones nested in it, the "
+      "default) or outside-in",
+      [plan](absl::string_view v, PocketInvocation* p) {
+        if (v == "inside-out") {
+          plan(p).set_order(v1::MachiningOptions::ORDER_INSIDE_OUT);
+        } else if (v == "outside-in") {
+          plan(p).set_order(v1::MachiningOptions::ORDER_OUTSIDE_IN);
+        } else {
+          return Bad("order", v, "inside-out or outside-in");
+        }
+        return absl::OkStatus();
+      });
+  add("direction", "climb|conventional", kGen, "machining",
+      "cut direction with a clockwise (M3) spindle. Default climb",
+      [plan](absl::string_view v, PocketInvocation* p) {
+        if (v == "climb") {
+          plan(p).set_cut_direction(v1::CUT_DIRECTION_CLIMB);
+        } else if (v == "conventional") {
+          plan(p).set_cut_direction(v1::CUT_DIRECTION_CONVENTIONAL);
+        } else {
+          return Bad("direction", v, "climb or conventional");
+        }
+        return absl::OkStatus();
+      });
+  add("stock", "D", kGen, "machining",
+      "stock to leave on the walls (>= 0): the roughing levels start at R + D. Default 0",
+      [plan](absl::string_view v, PocketInvocation* p) {
+        std::optional<double> d;
+        absl::Status s = ParseFinite("stock", v, &d);
+        if (s.ok()) plan(p).set_stock_to_leave(*d);
+        return s;
+      });
+  add("finish-pass", nullptr, kGen, "machining",
+      "one more pass at exactly R after everything else (removes the stock)",
+      [plan](absl::string_view, PocketInvocation* p) {
+        plan(p).set_finish_pass(true);
+        return absl::OkStatus();
+      });
+  add("clear-residuals", nullptr, kGen, "machining",
+      "add the passes that remove what the levels leave (corner cusps when S is close to 2R)",
+      [plan](absl::string_view, PocketInvocation* p) {
+        plan(p).set_clear_residuals(true);
+        return absl::OkStatus();
+      });
+  add("adapt-stepover", nullptr, kGen, "machining",
+      "shrink each step (down to S/8) where the full S would leave material",
+      [plan](absl::string_view, PocketInvocation* p) {
+        plan(p).set_adapt_stepover(true);
+        return absl::OkStatus();
+      });
+  add("entry", "helix|ramp|plunge", kGen, "machining",
+      "the preferred entry into the material; when it does not fit the next is used (helix, "
+      "ramp, plunge) with a warning. Default helix",
+      [plan](absl::string_view v, PocketInvocation* p) {
+        if (v == "helix") {
+          plan(p).set_entry(v1::ENTRY_KIND_HELIX);
+        } else if (v == "ramp") {
+          plan(p).set_entry(v1::ENTRY_KIND_RAMP);
+        } else if (v == "plunge") {
+          plan(p).set_entry(v1::ENTRY_KIND_PLUNGE);
+        } else {
+          return Bad("entry", v, "helix, ramp or plunge");
+        }
+        return absl::OkStatus();
+      });
+  add("entry-angle", "RADIANS", kGen, "machining",
+      "slope of helix and ramp entries, in (0, pi/2) radians. Default 0.05 (about 2.9 degrees)",
+      [plan](absl::string_view v, PocketInvocation* p) {
+        std::optional<double> d;
+        absl::Status s = ParseFinite("entry-angle", v, &d);
+        if (s.ok()) plan(p).set_entry_angle(*d);
+        return s;
+      });
+  add("helix-radius", "R", kGen, "machining",
+      "preferred helix radius, in [0, tool radius]; 0: half the tool radius. Default 0",
+      [plan](absl::string_view v, PocketInvocation* p) {
+        std::optional<double> d;
+        absl::Status s = ParseFinite("helix-radius", v, &d);
+        if (s.ok()) plan(p).set_helix_radius(*d);
+        return s;
+      });
+  add("lead-in", "L", kGen, "machining",
+      "longest final stretch of a stay-down link that may run into uncut material, in [0, 2R]. "
+      "Default R",
+      [plan](absl::string_view v, PocketInvocation* p) {
+        std::optional<double> d;
+        absl::Status s = ParseFinite("lead-in", v, &d);
+        if (s.ok()) plan(p).set_lead_in(*d);
+        return s;
+      });
   // Drawings.
   add("keep-inches", nullptr, kGen, "drawing",
       "keep a DXF drawn in inches ($INSUNITS 1) in inches (G20) instead of converting it to mm",
@@ -234,7 +338,8 @@ std::vector<Flag> Flags() {
         return ParseDouble("depth", v, 1e-9, 1e9, &p->gcode_options.depth);
       });
   add("step-down", "D", kGen, "gcode",
-      "most depth cut per pass; 0: one pass at full depth. Default 0",
+      "most depth cut per pass; 0: one pass at full depth. Default 0. With a plan it is also "
+      "the entry depth (machining.entry_depth) when the input gives none",
       [](absl::string_view v, PocketInvocation* p) {
         return ParseDouble("step-down", v, 0.0, 1e9, &p->gcode_options.step_down);
       });
@@ -455,6 +560,7 @@ class Progress {
 
   void StartJob(size_t job) {
     job_ = job;
+    passes_ = 0;
     start_ = Clock::now();
   }
 
@@ -471,6 +577,9 @@ class Progress {
       Draw(absl::StrFormat("%slevel %u  offset %g  loops %d  elapsed %.2fs", prefix,
                            event.level().index(), event.level().offset(),
                            event.level().contours_size(), elapsed));
+    } else if (event.has_passes()) {
+      passes_ += event.passes().passes_size();
+      Draw(absl::StrFormat("%spasses %d  elapsed %.2fs", prefix, passes_, elapsed));
     } else if (event.has_summary()) {
       Draw(absl::StrFormat("%sdone: %u levels in %.2fs", prefix, event.summary().level_count(),
                            elapsed));
@@ -500,6 +609,7 @@ class Progress {
   bool enabled_;
   size_t job_count_;
   size_t job_ = 0;
+  int passes_ = 0;
   Clock::time_point start_;
   bool drawn_ = false;
 };
@@ -630,6 +740,14 @@ int RunGenerate(const PocketInvocation& p, std::ostream& out, std::ostream& err,
             " (grid %u x %u, h %g, %s)", accepted->grid_width(), accepted->grid_height(),
             accepted->grid_resolution(),
             absl::AsciiStrToLower(v1::Scheme_Name(accepted->scheme()).substr(7)));
+      }
+      if (!job.events.empty() && job.events.back().has_summary() &&
+          job.events.back().summary().has_machining()) {
+        const v1::MachiningSummary& m = job.events.back().summary().machining();
+        out << absl::StrFormat(
+            ", %d passes (%d stay-down links, %d retracts), residual area %g in %d region(s)",
+            m.roughing_passes() + m.residual_passes() + m.finish_passes(), m.stay_down_links(),
+            m.retracts(), m.coverage().residual_area(), m.coverage().regions_size());
       }
       out << absl::StrFormat(" in %.3f s%s\n", job.seconds,
                              p.server.empty() ? " (embedded)" : absl::StrCat(" on ", p.server));
@@ -799,6 +917,9 @@ std::string PocketUsage() {
       {"job",
        "Job (override the input; for .dxf and .svg --tool-radius and --stepover are "
        "required)"},
+      {"machining",
+       "Machining plan (any of these asks for one; the server then also streams the passes "
+       "and reports coverage)"},
       {"drawing", "Drawings"},
       {"gcode", "G-code (lengths in the input's unit)"},
       {"picture", "Picture"},
@@ -830,6 +951,12 @@ void ApplyJobFlags(const PocketInvocation& p, v1::GenerateToolpathRequest* reque
   if (p.max_levels) request->set_max_levels(*p.max_levels);
   if (p.boundary_sample_ratio) request->set_boundary_sample_ratio(*p.boundary_sample_ratio);
   if (p.label) request->set_label(*p.label);
+  if (p.machining) request->mutable_machining()->MergeFrom(*p.machining);
+  if (request->has_machining() && request->machining().entry_depth() == 0.0) {
+    const GcodeOptions& g = p.gcode_options;
+    request->mutable_machining()->set_entry_depth(
+        g.step_down > 0.0 && g.step_down < g.depth ? g.step_down : g.depth);
+  }
 }
 
 int RunPocket(const PocketInvocation& invocation, std::ostream& out, std::ostream& err,

@@ -67,6 +67,9 @@ struct PocketInvocation {
   std::optional<uint32_t> max_levels;
   std::optional<double> boundary_sample_ratio;
   std::optional<std::string> label;
+  // machining is set when --plan or any machining flag was given: the plan
+  // options the flags set (merged over the input's own `machining`).
+  std::optional<v1::MachiningOptions> machining;
 
   // generate: drawings.
   bool keep_inches = false;
@@ -103,7 +106,11 @@ absl::StatusOr<PocketInvocation> ParsePocketArgs(const std::vector<std::string>&
 // meaning and default.
 std::string PocketUsage();
 
-// ApplyJobFlags overrides the request fields whose flags were given.
+// ApplyJobFlags overrides the request fields whose flags were given. The
+// machining flags are merged into the request's `machining` (created when
+// absent); then, for a request with `machining` whose entry_depth is 0, the
+// entry depth is set to the G-code's layer depth (--step-down when it splits
+// --depth, else --depth), so the ramps the plan checks are the ones written.
 void ApplyJobFlags(const PocketInvocation& invocation, v1::GenerateToolpathRequest* request);
 
 // RunPocket carries out a parsed command and returns the exit status.

@@ -193,6 +193,7 @@ absl::StatusOr<std::string> RenderToolpathsSvg(const std::vector<ToolpathJobView
   // Per job: its levels, accepted and summary events.
   struct JobEvents {
     std::vector<const v1::OffsetLevel*> levels;
+    std::vector<const v1::MachiningPass*> passes;
     const v1::JobAccepted* accepted = nullptr;
     const v1::JobSummary* summary = nullptr;
   };
@@ -202,6 +203,9 @@ absl::StatusOr<std::string> RenderToolpathsSvg(const std::vector<ToolpathJobView
   for (size_t j = 0; j < jobs.size(); ++j) {
     for (const v1::GenerateToolpathResponse& r : *jobs[j].responses) {
       if (r.has_level()) events[j].levels.push_back(&r.level());
+      if (r.has_passes()) {
+        for (const v1::MachiningPass& p : r.passes().passes()) events[j].passes.push_back(&p);
+      }
       if (r.has_accepted()) events[j].accepted = &r.accepted();
       if (r.has_summary()) events[j].summary = &r.summary();
     }
@@ -240,7 +244,12 @@ absl::StatusOr<std::string> RenderToolpathsSvg(const std::vector<ToolpathJobView
   const double draw_h = view.box.height() * view.scale + 2 * kMarginPx;
   const int grid_lines = several ? static_cast<int>(std::min<size_t>(jobs.size(), 4)) : 0;
   const double legend_w = options.legend ? kLegendWidthPx : 0.0;
-  const double legend_h = 330.0 + 18.0 * warning_count + (several ? 20.0 * (grid_lines + 1) : 0.0);
+  bool any_plan = false;
+  for (const JobEvents& e : events) {
+    any_plan |= !e.passes.empty() || (e.summary != nullptr && e.summary->has_machining());
+  }
+  const double legend_h = 330.0 + 18.0 * warning_count + (several ? 20.0 * (grid_lines + 1) : 0.0) +
+                          (any_plan ? 100.0 : 0.0);
   const double width = draw_w + legend_w;
   const double height = std::max(draw_h, options.legend ? legend_h : 0.0);
 
@@ -314,6 +323,62 @@ absl::StatusOr<std::string> RenderToolpathsSvg(const std::vector<ToolpathJobView
   }
   svg += "</g>\n";
 
+  // A machining plan: the passes that are not levels (residual clearing and
+  // the finish pass), the links (stay-down solid and thin, retracts dashed)
+  // and the residual material the summary reports.
+  if (any_plan) {
+    svg += "<g id=\"passes\" fill=\"none\" stroke-linejoin=\"round\">\n";
+    for (const JobEvents& e : events) {
+      for (const v1::MachiningPass* p : e.passes) {
+        if (p->kind() == v1::PASS_KIND_ROUGHING || p->points_size() == 0) continue;
+        std::string path;
+        for (int i = 0; i < p->points_size(); ++i) {
+          AppendPoint(i == 0 ? "M" : "L", view.Map(ToVec2(p->points(i))), &path);
+        }
+        if (p->closed()) path += "Z";
+        const bool residual = p->kind() == v1::PASS_KIND_RESIDUAL;
+        absl::StrAppendFormat(&svg,
+                              "<path class=\"%s\" data-index=\"%d\" stroke=\"%s\" "
+                              "stroke-width=\"%.2f\" d=\"%s\"/>\n",
+                              residual ? "residual-pass" : "finish-pass", p->index(),
+                              residual ? "#e66100" : "#1f2d3d", stroke, path);
+      }
+    }
+    svg += "</g>\n<g id=\"links\" fill=\"none\">\n";
+    for (const JobEvents& e : events) {
+      for (size_t i = 1; i < e.passes.size(); ++i) {
+        const v1::MachiningPass::Link& link = e.passes[i]->link();
+        const Vec2 a = view.Map(ToVec2(link.from())), b = view.Map(ToVec2(link.to()));
+        const bool down = link.kind() == v1::LINK_KIND_STAY_DOWN;
+        absl::StrAppendFormat(
+            &svg,
+            "<line class=\"%s\" x1=\"%.3f\" y1=\"%.3f\" x2=\"%.3f\" y2=\"%.3f\" "
+            "stroke=\"%s\" stroke-width=\"%.2f\"%s/>\n",
+            down ? "stay-down" : "retract", a.x, a.y, b.x, b.y, down ? "#1f2d3d" : "#b00020",
+            down ? 0.5 * stroke : 0.75 * stroke,
+            down ? "" : absl::StrFormat(" stroke-dasharray=\"%.1f %.1f\"", 3 * stroke, 2 * stroke));
+      }
+    }
+    svg +=
+        "</g>\n<g id=\"residuals\" fill=\"#b00020\" fill-opacity=\"0.6\" "
+        "fill-rule=\"evenodd\" stroke=\"#b00020\" stroke-width=\"0.5\">\n";
+    for (const JobEvents& e : events) {
+      if (e.summary == nullptr) continue;
+      for (const v1::ResidualRegion& region : e.summary->machining().coverage().regions()) {
+        std::string path;
+        for (const v1::Ring& ring : region.outline()) {
+          for (int i = 0; i < ring.points_size(); ++i) {
+            AppendPoint(i == 0 ? "M" : "L", view.Map(ToVec2(ring.points(i))), &path);
+          }
+          if (ring.points_size() > 0) path += "Z ";
+        }
+        absl::StrAppendFormat(&svg, "<path class=\"residual\" data-area=\"%.9g\" d=\"%s\"/>\n",
+                              region.area(), path);
+      }
+    }
+    svg += "</g>\n";
+  }
+
   if (options.legend) {
     const char* unit = LengthUnitName(options.unit);
     const double x = draw_w + 8.0;
@@ -375,6 +440,25 @@ absl::StatusOr<std::string> RenderToolpathsSvg(const std::vector<ToolpathJobView
       total_seconds += e.summary->total_seconds();
       march_seconds += e.summary->march_seconds();
       max_distance = std::max(max_distance, e.summary->max_distance());
+    }
+    if (any_plan) {
+      size_t passes = 0, stay_down = 0, retracts = 0;
+      double residual = 0.0;
+      for (const JobEvents& e : events) {
+        passes += e.passes.size();
+        for (size_t i = 0; i < e.passes.size(); ++i) {
+          if (e.passes[i]->link().kind() == v1::LINK_KIND_STAY_DOWN) {
+            ++stay_down;
+          } else {
+            ++retracts;
+          }
+        }
+        if (e.summary) residual += e.summary->machining().coverage().residual_area();
+      }
+      line(absl::StrFormat("passes: %d", passes));
+      line(absl::StrFormat("links: %d stay-down, %d retract (dashed)", stay_down, retracts));
+      line(absl::StrFormat("residual area: %g %s^2 (red)", residual, unit),
+           residual > 0.0 ? " fill=\"#b00020\"" : "");
     }
     if (any_summary) {
       line(absl::StrFormat("time: %.3f s (march %.3f s)", total_seconds, march_seconds));

@@ -4,7 +4,10 @@
 // even-odd rule), every level's contours stroked in a colour ramp by offset
 // (viridis: dark purple for the first level at R, yellow for the deepest),
 // and a legend (tool radius, stepover, levels, scheme, grid, timings,
-// warnings, wrapped to the panel). The picture is in pixels with y up as in
+// warnings, wrapped to the panel). A machining plan (passes in the stream)
+// adds its residual and finish passes, its links (stay-down solid and thin,
+// retracts dashed red), the summary's residual regions filled red, and its
+// pass, link and residual-area lines in the legend. The picture is in pixels with y up as in
 // the drawing; it is plain SVG 1.1 (no scripts, no external references), so
 // browsers and rsvg-convert show it the same.
 

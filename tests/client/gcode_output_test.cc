@@ -11,6 +11,7 @@
 #include "client/internal/gcode_reader.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/client/plan_job.h"
 #include "tests/client/synthetic_job.h"
 #include "tests/client/test_util.h"
 
@@ -319,6 +320,198 @@ TEST(GcodeOutputTest, SeveralJobsAreOneProgramJobAfterJob) {
   // One job through WriteGcodeJobs is WriteGcode.
   EXPECT_EQ(*WriteGcodeJobs({{&first, &a}}, options), *WriteGcode(first, a, options));
   EXPECT_EQ(WriteGcodeJobs({}, options).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+// --- Machining plans.
+
+// PlanProgram writes and parses the program of a real plan.
+struct PlanProgram {
+  std::vector<v1::GenerateToolpathResponse> events;
+  std::vector<const v1::MachiningPass*> passes;
+  std::string text;
+  GcodeProgram program;
+};
+
+PlanProgram WritePlan(const v1::MachiningOptions& machining, const GcodeOptions& options) {
+  PlanProgram out;
+  const v1::GenerateToolpathRequest request = testing::SquarePlanRequest(machining);
+  out.events = testing::RunPlan(request);
+  out.passes = testing::Passes(out.events);
+  EXPECT_FALSE(out.passes.empty());
+  absl::StatusOr<std::string> text = WriteGcode(request, out.events, options);
+  EXPECT_TRUE(text.ok()) << text.status();
+  if (!text.ok()) return out;
+  out.text = *text;
+  absl::StatusOr<GcodeProgram> program = ParseGcode(out.text);
+  EXPECT_TRUE(program.ok()) << program.status();
+  if (program.ok()) out.program = *program;
+  return out;
+}
+
+bool IsArc(const GcodeMove& m) {
+  return m.kind == GcodeMove::kArcClockwise || m.kind == GcodeMove::kArcCounterClockwise;
+}
+
+// ExpectPlanProgram checks what a plan's program must do at each of its
+// `layers` depths: every rapid is at safe Z or goes to it; each layer has
+// one rapid XY move per retract link (the approach included) and a G1 at the
+// layer's depth from each stay-down link's start to its end, with no rapid
+// between; feed moves stay between the stock top and the layer's depth, and
+// every descending feed move is no steeper than the entry angle (helix
+// pieces as arcs, ramp legs as lines) unless it is a straight plunge.
+void ExpectPlanProgram(const PlanProgram& plan, const GcodeOptions& options, int layers,
+                       double entry_angle) {
+  const std::vector<GcodeMove>& moves = plan.program.moves;
+  ASSERT_FALSE(moves.empty());
+  size_t rapid_xy = 0;
+  for (const GcodeMove& m : moves) {
+    if (m.kind != GcodeMove::kRapid) {
+      EXPECT_LE(m.to_z, 0.0) << "line " << m.line;
+      EXPECT_GE(m.to_z, -options.depth - 1e-12) << "line " << m.line;
+      continue;
+    }
+    // (The program's first moves start where nothing is known yet: NaN.)
+    if (std::isnan(m.from_z)) continue;
+    auto moved = [](double from, double to) {
+      return !std::isnan(to) && (std::isnan(from) || from != to);
+    };
+    const bool xy = moved(m.from_x, m.to_x) || moved(m.from_y, m.to_y);
+    if (xy) {
+      ++rapid_xy;
+      EXPECT_EQ(m.from_z, options.safe_z) << "rapid below safe Z at line " << m.line;
+      EXPECT_EQ(m.to_z, options.safe_z) << "line " << m.line;
+    } else {
+      EXPECT_EQ(m.to_z, options.safe_z) << "a rapid Z move not to safe Z at line " << m.line;
+    }
+  }
+  size_t retracts = 0, stay_down = 0;
+  for (size_t i = 0; i < plan.passes.size(); ++i) {
+    (i == 0 || plan.passes[i]->link().kind() == v1::LINK_KIND_RETRACT ? retracts : stay_down) += 1;
+  }
+  const v1::MachiningSummary& m = plan.events.back().summary().machining();
+  EXPECT_EQ(retracts, m.retracts());
+  EXPECT_EQ(stay_down, m.stay_down_links());
+  EXPECT_EQ(rapid_xy, layers * retracts);
+
+  // Every stay-down link is one G1 at depth in each layer.
+  const double q = kQuantum;
+  for (int layer = 1; layer <= layers; ++layer) {
+    const double z = -options.depth * layer / layers;
+    for (size_t i = 1; i < plan.passes.size(); ++i) {
+      const v1::MachiningPass::Link& link = plan.passes[i]->link();
+      if (link.kind() != v1::LINK_KIND_STAY_DOWN) continue;
+      const Vec2 from = ToVec2(link.from()), to = ToVec2(link.to());
+      if (Distance(from, to) < 2 * q) continue;  // too short to write
+      int found = 0;
+      for (const GcodeMove& g : moves) {
+        if (g.kind == GcodeMove::kLinear && g.from_z == z && g.to_z == z &&
+            Distance({g.from_x, g.from_y}, from) <= q && Distance({g.to_x, g.to_y}, to) <= q) {
+          ++found;
+        }
+      }
+      EXPECT_GE(found, 1) << "stay-down link " << i << " at Z " << z;
+    }
+  }
+  // Descents: no steeper than the entry angle, except straight plunges.
+  const double slope = std::tan(entry_angle);
+  for (const GcodeMove& g : moves) {
+    if (g.kind == GcodeMove::kRapid || !(g.to_z < g.from_z)) continue;
+    double horizontal = 0.0;
+    if (IsArc(g)) {
+      const Vec2 c = g.center;
+      const double r = Distance({g.from_x, g.from_y}, c);
+      double sweep =
+          std::atan2(g.to_y - c.y, g.to_x - c.x) - std::atan2(g.from_y - c.y, g.from_x - c.x);
+      if (g.kind == GcodeMove::kArcCounterClockwise) {
+        while (sweep <= 0) sweep += 2 * kPi;
+      } else {
+        while (sweep >= 0) sweep -= 2 * kPi;
+      }
+      horizontal = r * std::abs(sweep);
+    } else {
+      horizontal = Distance({g.from_x, g.from_y}, {g.to_x, g.to_y});
+      if (horizontal == 0.0) continue;  // a plunge
+    }
+    EXPECT_LE(g.from_z - g.to_z, slope * horizontal * (1 + 1e-6) + 2 * q) << "line " << g.line;
+  }
+}
+
+TEST(GcodeOutputTest, PlanWithHelixEntriesIsTheWholeToolpath) {
+  v1::MachiningOptions machining;
+  machining.set_clear_residuals(true);
+  machining.set_entry(v1::ENTRY_KIND_HELIX);
+  machining.set_entry_angle(0.1);
+  GcodeOptions options;
+  options.depth = 2;
+  options.step_down = 1;  // two layers
+  const PlanProgram plan = WritePlan(machining, options);
+  ASSERT_FALSE(HasFailure());
+  EXPECT_THAT(plan.text, HasSubstr("(machining plan: "));
+  ExpectPlanProgram(plan, options, 2, 0.1);
+  // The first pass goes in by a helix: arcs with Z, about its centre.
+  const v1::MachiningPass& first = *plan.passes.front();
+  ASSERT_EQ(first.entry().kind(), v1::ENTRY_KIND_HELIX);
+  int helix_pieces = 0;
+  for (const GcodeMove& g : plan.program.moves) {
+    if (IsArc(g) && g.to_z != g.from_z) {
+      ++helix_pieces;
+      EXPECT_EQ(g.kind == GcodeMove::kArcCounterClockwise, first.entry().counter_clockwise());
+    }
+  }
+  EXPECT_GE(helix_pieces, 2);
+  bool around_first_centre = false;
+  for (const GcodeMove& g : plan.program.moves) {
+    if (IsArc(g) && g.to_z != g.from_z) {
+      around_first_centre |= Distance(g.center, ToVec2(first.entry().center())) <= 2 * kQuantum;
+    }
+  }
+  EXPECT_TRUE(around_first_centre);
+  // Residual passes are written too: the program's feed moves reach every
+  // residual pass's end.
+  for (const v1::MachiningPass* p : plan.passes) {
+    if (p->kind() != v1::PASS_KIND_RESIDUAL) continue;
+    const Vec2 end = ToVec2(p->points(p->points_size() - 1));
+    bool reached = false;
+    for (const GcodeMove& g : plan.program.moves) {
+      reached |= g.kind != GcodeMove::kRapid && Distance({g.to_x, g.to_y}, end) <= kQuantum;
+    }
+    EXPECT_TRUE(reached) << "residual pass " << p->index();
+  }
+}
+
+TEST(GcodeOutputTest, PlanWithRampEntriesDescendsAlongThePass) {
+  v1::MachiningOptions machining;
+  machining.set_entry(v1::ENTRY_KIND_RAMP);
+  machining.set_entry_angle(0.05);
+  machining.set_order(v1::MachiningOptions::ORDER_OUTSIDE_IN);
+  GcodeOptions options;
+  options.depth = 1;
+  const PlanProgram plan = WritePlan(machining, options);
+  ASSERT_FALSE(HasFailure());
+  ExpectPlanProgram(plan, options, 1, 0.05);
+  int ramp_moves = 0;
+  for (const GcodeMove& g : plan.program.moves) {
+    ramp_moves += g.kind == GcodeMove::kLinear && g.to_z != g.from_z && g.to_z < 0 &&
+                  (g.to_x != g.from_x || g.to_y != g.from_y);
+  }
+  EXPECT_GE(ramp_moves, 2);  // out and back at least
+  EXPECT_GE(plan.events.back().summary().machining().ramp_entries(), 1u);
+}
+
+TEST(GcodeOutputTest, PlanWithPlungeEntriesGoesStraightDown) {
+  v1::MachiningOptions machining;
+  machining.set_entry(v1::ENTRY_KIND_PLUNGE);
+  GcodeOptions options;
+  const PlanProgram plan = WritePlan(machining, options);
+  ASSERT_FALSE(HasFailure());
+  ExpectPlanProgram(plan, options, 1, 0.05);
+  for (const GcodeMove& g : plan.program.moves) {
+    if (g.to_z < g.from_z && g.kind != GcodeMove::kRapid) {
+      EXPECT_EQ(g.kind, GcodeMove::kLinear);
+      EXPECT_EQ(g.to_x, g.from_x);
+      EXPECT_EQ(g.to_y, g.from_y);
+    }
+  }
 }
 
 }  // namespace

@@ -99,6 +99,53 @@ TEST(PocketCliTest, FlagsOverrideTheRequestOnlyWhenGiven) {
   EXPECT_EQ(r.label(), "keep");
 }
 
+TEST(PocketCliTest, MachiningFlagsAskForAPlanAndMergeOverTheInput) {
+  absl::StatusOr<PocketInvocation> p = ParsePocketArgs(
+      {"generate", "--input=x.json", "--order", "outside-in", "--direction=conventional",
+       "--stock=0.25", "--finish-pass", "--clear-residuals", "--adapt-stepover", "--entry=ramp",
+       "--entry-angle=0.1", "--helix-radius=1.5", "--lead-in=2", "--depth=3", "--step-down=1"});
+  ASSERT_TRUE(p.ok()) << p.status();
+  ASSERT_TRUE(p->machining.has_value());
+  v1::GenerateToolpathRequest r;
+  r.set_tool_radius(4);
+  r.mutable_machining()->set_coverage_resolution(0.5);                       // from the input: kept
+  r.mutable_machining()->set_order(v1::MachiningOptions::ORDER_INSIDE_OUT);  // overridden
+  ApplyJobFlags(*p, &r);
+  const v1::MachiningOptions& m = r.machining();
+  EXPECT_EQ(m.order(), v1::MachiningOptions::ORDER_OUTSIDE_IN);
+  EXPECT_EQ(m.cut_direction(), v1::CUT_DIRECTION_CONVENTIONAL);
+  EXPECT_EQ(m.stock_to_leave(), 0.25);
+  EXPECT_TRUE(m.finish_pass());
+  EXPECT_TRUE(m.clear_residuals());
+  EXPECT_TRUE(m.adapt_stepover());
+  EXPECT_EQ(m.entry(), v1::ENTRY_KIND_RAMP);
+  EXPECT_EQ(m.entry_angle(), 0.1);
+  EXPECT_EQ(m.helix_radius(), 1.5);
+  ASSERT_TRUE(m.has_lead_in());
+  EXPECT_EQ(m.lead_in(), 2);
+  EXPECT_EQ(m.coverage_resolution(), 0.5);
+  EXPECT_EQ(m.entry_depth(), 1);  // the step-down: one layer's depth
+
+  // --plan alone: a plan with every default; the entry depth is the whole
+  // depth when there is no step-down.
+  p = ParsePocketArgs({"generate", "--input=x.json", "--plan", "--depth=2.5"});
+  ASSERT_TRUE(p.ok()) << p.status();
+  v1::GenerateToolpathRequest plain;
+  ApplyJobFlags(*p, &plain);
+  ASSERT_TRUE(plain.has_machining());
+  EXPECT_EQ(plain.machining().order(), v1::MachiningOptions::ORDER_UNSPECIFIED);
+  EXPECT_FALSE(plain.machining().has_lead_in());
+  EXPECT_EQ(plain.machining().entry_depth(), 2.5);
+
+  // No machining flag and no machining in the input: levels only.
+  p = ParsePocketArgs({"generate", "--input=x.json", "--step-down=1"});
+  ASSERT_TRUE(p.ok()) << p.status();
+  EXPECT_FALSE(p->machining.has_value());
+  v1::GenerateToolpathRequest levels_only;
+  ApplyJobFlags(*p, &levels_only);
+  EXPECT_FALSE(levels_only.has_machining());
+}
+
 TEST(PocketCliTest, ErrorsNameTheFlag) {
   struct Case {
     std::vector<std::string> args;
@@ -117,6 +164,12 @@ TEST(PocketCliTest, ErrorsNameTheFlag) {
       {{"generate", "--input=a.json", "--no-arcs=yes"}, "takes no value"},
       {{"generate", "--input=a.json", "--service=x"}, "not a flag of 'pocket generate'"},
       {{"generate", "--input=a.json", "--server=nocolon"}, "HOST:PORT"},
+      {{"generate", "--input=a.json", "--order=random"}, "inside-out or outside-in"},
+      {{"generate", "--input=a.json", "--direction=up"}, "climb or conventional"},
+      {{"generate", "--input=a.json", "--entry=drill"}, "helix, ramp or plunge"},
+      {{"generate", "--input=a.json", "--entry-angle=steep"}, "--entry-angle=steep"},
+      {{"generate", "--input=a.json", "--stock=nan"}, "--stock=nan"},
+      {{"generate", "--input=a.json", "--finish-pass=1"}, "takes no value"},
       {{"info"}, "needs --server"},
       {{"health", "--timeout=1"}, "needs --server"},
       {{"health", "--server=h:1", "--input=a.json"}, "not a flag of 'pocket health'"},
@@ -168,6 +221,17 @@ TEST(PocketCliTest, HelpDocumentsEveryCommandAndFlag) {
                            "--no-arcs",
                            "--arc-tolerance",
                            "--svg-size",
+                           "--plan",
+                           "--order=inside-out|outside-in",
+                           "--direction=climb|conventional",
+                           "--stock",
+                           "--finish-pass",
+                           "--clear-residuals",
+                           "--adapt-stepover",
+                           "--entry=helix|ramp|plunge",
+                           "--entry-angle",
+                           "--helix-radius",
+                           "--lead-in",
                            "--deadline",
                            "--retries",
                            "--retry-time",

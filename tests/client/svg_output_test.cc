@@ -9,6 +9,7 @@
 #include "absl/strings/str_cat.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/client/plan_job.h"
 #include "tests/client/synthetic_job.h"
 
 namespace pocketing::client {
@@ -186,6 +187,42 @@ TEST(SvgOutputTest, LongWarningsAreWrappedToTheLegendPanel) {
   }
   EXPECT_EQ(lines, 3);
   EXPECT_EQ(joined, warning);
+}
+
+// A real plan: its links drawn (stay-down solid and thin, retracts dashed,
+// the first pass's approach left out), residual passes drawn, residual
+// regions filled, the legend counting them; well-formed per xmllint.
+TEST(SvgOutputTest, PlanDrawsLinksResidualPassesAndResidualRegions) {
+  for (bool clear : {false, true}) {
+    v1::MachiningOptions machining;
+    machining.set_entry(v1::ENTRY_KIND_PLUNGE);
+    machining.set_clear_residuals(clear);
+    const v1::GenerateToolpathRequest request = testing::SquarePlanRequest(machining);
+    const std::vector<v1::GenerateToolpathResponse> events = testing::RunPlan(request);
+    ASSERT_FALSE(events.empty());
+    const std::vector<const v1::MachiningPass*> passes = testing::Passes(events);
+    ASSERT_GE(passes.size(), 3u);
+    const v1::MachiningSummary& m = events.back().summary().machining();
+    absl::StatusOr<std::string> svg = RenderToolpathSvg(request, events, SvgPictureOptions{});
+    ASSERT_TRUE(svg.ok()) << svg.status();
+    EXPECT_EQ(Count(*svg, "class=\"stay-down\""), static_cast<int>(m.stay_down_links()));
+    EXPECT_EQ(Count(*svg, "class=\"retract\""), static_cast<int>(m.retracts()) - 1);
+    EXPECT_EQ(Count(*svg, "stroke-dasharray"), static_cast<int>(m.retracts()) - 1);
+    EXPECT_EQ(Count(*svg, "class=\"residual\""), m.coverage().regions_size());
+    EXPECT_EQ(Count(*svg, "class=\"residual-pass\""), static_cast<int>(m.residual_passes()));
+    EXPECT_THAT(*svg, HasSubstr(absl::StrCat("passes: ", passes.size())));
+    if (clear) {
+      EXPECT_EQ(m.coverage().regions_size(), 0);
+      EXPECT_GE(m.residual_passes(), 1u);
+      EXPECT_THAT(*svg, HasSubstr("residual area: 0 mm^2"));
+    } else {
+      EXPECT_GE(m.coverage().regions_size(), 1);
+    }
+    if (!std::string(POCKETING_XMLLINT).empty()) {
+      const std::string path = WriteTemp("svg_output_plan.svg", *svg);
+      EXPECT_EQ(std::system((std::string(POCKETING_XMLLINT) + " --noout " + path).c_str()), 0);
+    }
+  }
 }
 
 }  // namespace

@@ -12,7 +12,8 @@
 // the messages are equal field for field (doubles bit for bit) once these
 // fields, which name the job or time it, are cleared in both:
 // JobAccepted.job_id, JobSummary.job_id and JobSummary.{queue, initialize,
-// march, contour, total}_seconds. The G-code programs are then byte for byte
+// march, contour, total}_seconds (and, for machining plans,
+// MachiningSummary.{coverage, plan}_seconds). The G-code programs are then byte for byte
 // equal, and the SVG pictures too except their legend's "time:" line.
 
 #include <poll.h>
@@ -401,6 +402,10 @@ Events Normalized(Events events) {
       s->clear_march_seconds();
       s->clear_contour_seconds();
       s->clear_total_seconds();
+      if (s->has_machining()) {
+        s->mutable_machining()->clear_coverage_seconds();
+        s->mutable_machining()->clear_plan_seconds();
+      }
     }
   }
   return events;
@@ -815,6 +820,80 @@ TEST_F(PocketIntegrationTest, ProgressLineOnlyWhenStderrIsATerminal) {
                                 "not-a-terminal");
   EXPECT_EQ(file.exit.code, 0) << file.err;
   EXPECT_EQ(file.err, "");
+}
+
+// A machining plan through the real binaries: the fig10 example with plan
+// flags, remote and embedded, gives the same events, program and picture;
+// the program is the whole toolpath (every rapid at safe Z, one rapid XY
+// move per retract link and layer, each stay-down link a G1 at depth); and
+// clear_residuals takes the residual area the plain plan reports to zero.
+TEST_F(PocketIntegrationTest, MachiningPlanFlagsEmbeddedEqualsRemote) {
+  const std::string input = ExamplePath("fig10_two_islands.json");
+  const std::vector<std::string> plain_flags = {"--plan", "--entry", "plunge"};
+  const std::vector<std::string> flags = {"--order", "outside-in",  "--clear-residuals",
+                                          "--entry", "helix",       "--depth",
+                                          "2",       "--step-down", "1"};
+  const Outputs plain = GenerateWith(dir_, input, plain_flags, server_.address(), "plan.plain");
+  const Outputs remote = GenerateWith(dir_, input, flags, server_.address(), "plan.remote");
+  const Outputs embedded = GenerateWith(dir_, input, flags, "", "plan.embedded");
+  ExpectSameOutputs(remote, embedded);
+  ASSERT_FALSE(plain.events.empty());
+  ASSERT_FALSE(remote.events.empty());
+  ASSERT_TRUE(plain.events.back().has_summary());
+  ASSERT_TRUE(remote.events.back().has_summary());
+  const v1::MachiningSummary& before = plain.events.back().summary().machining();
+  const v1::MachiningSummary& after = remote.events.back().summary().machining();
+  // R 11, S 22 = 2R: the corners of the gaps between levels keep cusps.
+  EXPECT_GT(before.coverage().residual_area(), 0.0);
+  EXPECT_EQ(after.coverage().residual_area(), 0.0);
+  EXPECT_GE(after.residual_passes(), 1u);
+
+  std::vector<const v1::MachiningPass*> passes;
+  for (const v1::GenerateToolpathResponse& e : remote.events) {
+    if (!e.has_passes()) continue;
+    for (const v1::MachiningPass& p : e.passes().passes()) passes.push_back(&p);
+  }
+  ASSERT_EQ(passes.size(),
+            after.roughing_passes() + after.residual_passes() + after.finish_passes());
+  absl::StatusOr<client::internal::GcodeProgram> program =
+      client::internal::ParseGcode(ReadFileOrEmpty(remote.gcode));
+  ASSERT_TRUE(program.ok()) << program.status();
+  size_t rapid_xy = 0;
+  for (const client::internal::GcodeMove& m : program->moves) {
+    if (m.kind != client::internal::GcodeMove::kRapid || std::isnan(m.from_z)) continue;
+    EXPECT_EQ(m.to_z, 5.0) << "a rapid not at safe Z, line " << m.line;
+    if (!std::isnan(m.to_x) && (std::isnan(m.from_x) || m.from_x != m.to_x || m.from_y != m.to_y)) {
+      ++rapid_xy;
+      EXPECT_EQ(m.from_z, 5.0) << "line " << m.line;
+    }
+  }
+  EXPECT_EQ(rapid_xy, 2 * after.retracts());  // two layers
+  size_t checked = 0;
+  for (int layer = 1; layer <= 2; ++layer) {
+    const double z = -1.0 * layer;
+    for (size_t i = 1; i < passes.size(); ++i) {
+      const v1::MachiningPass::Link& link = passes[i]->link();
+      if (link.kind() != v1::LINK_KIND_STAY_DOWN) continue;
+      const Vec2 from{link.from().x(), link.from().y()}, to{link.to().x(), link.to().y()};
+      if (Distance(from, to) < 2e-4) continue;
+      bool found = false;
+      for (const client::internal::GcodeMove& g : program->moves) {
+        found |= g.kind == client::internal::GcodeMove::kLinear && g.from_z == z && g.to_z == z &&
+                 Distance({g.from_x, g.from_y}, from) <= 1e-4 &&
+                 Distance({g.to_x, g.to_y}, to) <= 1e-4;
+      }
+      EXPECT_TRUE(found) << "stay-down link " << i << " at Z " << z;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 0u);
+  std::cout << "[ measured ] fig10 plan: residual area " << before.coverage().residual_area()
+            << " in " << before.coverage().regions_size() << " regions (max cusp "
+            << before.coverage().max_cusp_height() << ") without clear_residuals, "
+            << after.coverage().residual_area() << " with (" << after.residual_passes()
+            << " residual passes); " << passes.size() << " passes, " << after.stay_down_links()
+            << " stay-down links, " << after.retracts() << " retracts, " << after.helix_entries()
+            << " helix entries\n";
 }
 
 }  // namespace
