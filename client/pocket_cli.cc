@@ -797,6 +797,9 @@ int RunInfo(const PocketInvocation& p, std::ostream& out, std::ostream& err) {
       << "max label bytes: " << info.max_label_bytes() << "\n"
       << "workers: " << info.workers() << "\n"
       << "queue capacity: " << info.queue_capacity() << "\n"
+      << "features: "
+      << (info.features().empty() ? std::string("none") : absl::StrJoin(info.features(), ", "))
+      << "\n"
       << "draining: " << (info.draining() ? "yes" : "no") << "\n";
   return kPocketExitOk;
 }

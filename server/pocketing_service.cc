@@ -337,11 +337,15 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
     const v1::JobSummary& s = outcome_.summary;
     spdlog::info(
         "job {} end status={} label=\"{}\" grid={}x{} levels={} queue={:.3f}s "
-        "init={:.3f}s march={:.3f}s contour={:.3f}s run={:.3f}s{}{}",
+        "init={:.3f}s march={:.3f}s contour={:.3f}s run={:.3f}s{}{}{}",
         job_id_, StatusCodeName(status.error_code()), LogSafe(label_), grid_.width, grid_.height,
         outcome_.levels_emitted, SecondsBetween(submitted_, started_), s.initialize_seconds(),
-        s.march_seconds(), s.contour_seconds(), outcome_.run_seconds, status.ok() ? "" : ": ",
-        status.error_message());
+        s.march_seconds(), s.contour_seconds(), outcome_.run_seconds,
+        s.has_machining()
+            ? absl::StrFormat(" passes=%d residual_area=%.6g", outcome_.passes_emitted,
+                              s.machining().coverage().residual_area())
+            : std::string(),
+        status.ok() ? "" : ": ", status.error_message());
     EndJob(status);
   }
 

@@ -36,6 +36,27 @@ TEST(JsonInputTest, AcceptsCamelCaseAndProtoNamesAndEnumNames) {
   EXPECT_EQ(r->pocket().boundary().segments(0).arc().sweep_angle(), 6.283185307179586);
 }
 
+TEST(JsonInputTest, CarriesMachiningOptions) {
+  absl::StatusOr<v1::GenerateToolpathRequest> r = ParseJsonRequest(R"({
+    "toolRadius": 2, "stepover": 3,
+    "machining": {"order": "ORDER_OUTSIDE_IN", "cutDirection": "CUT_DIRECTION_CONVENTIONAL",
+                  "entry": "ENTRY_KIND_RAMP", "clear_residuals": true, "leadIn": 0}})");
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_TRUE(r->has_machining());
+  EXPECT_EQ(r->machining().order(), v1::MachiningOptions::ORDER_OUTSIDE_IN);
+  EXPECT_EQ(r->machining().cut_direction(), v1::CUT_DIRECTION_CONVENTIONAL);
+  EXPECT_EQ(r->machining().entry(), v1::ENTRY_KIND_RAMP);
+  EXPECT_TRUE(r->machining().clear_residuals());
+  // lead_in 0 is present (forces retracts), not the default.
+  ASSERT_TRUE(r->machining().has_lead_in());
+  EXPECT_EQ(r->machining().lead_in(), 0.0);
+  // No machining: levels only.
+  absl::StatusOr<v1::GenerateToolpathRequest> plain =
+      ParseJsonRequest(R"({"toolRadius": 2, "stepover": 3})");
+  ASSERT_TRUE(plain.ok()) << plain.status();
+  EXPECT_FALSE(plain->has_machining());
+}
+
 TEST(JsonInputTest, UnknownFieldIsAnErrorNamingIt) {
   absl::StatusOr<v1::GenerateToolpathRequest> r =
       ParseJsonRequest(R"({"toolRadius": 1, "stepOver": 2})", "job.json");

@@ -729,6 +729,7 @@ TEST_F(PocketIntegrationTest, InfoAndHealth) {
   EXPECT_THAT(info.out, HasSubstr("schemes: axis, multi_stencil, exact\n"));
   EXPECT_THAT(info.out, HasSubstr("workers: 2\n"));
   EXPECT_THAT(info.out, HasSubstr("queue capacity: 8\n"));
+  EXPECT_THAT(info.out, HasSubstr("features: machining\n"));
   const RunResult json = Pocket({"info", "--server", server_.address(), "--json"}, "info-json");
   ASSERT_EQ(json.exit.code, 0) << json.err;
   v1::GetServerInfoResponse parsed;
