@@ -337,11 +337,15 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
     const v1::JobSummary& s = outcome_.summary;
     spdlog::info(
         "job {} end status={} label=\"{}\" grid={}x{} levels={} queue={:.3f}s "
-        "init={:.3f}s march={:.3f}s contour={:.3f}s run={:.3f}s{}{}",
+        "init={:.3f}s march={:.3f}s contour={:.3f}s run={:.3f}s{}{}{}",
         job_id_, StatusCodeName(status.error_code()), LogSafe(label_), grid_.width, grid_.height,
         outcome_.levels_emitted, SecondsBetween(submitted_, started_), s.initialize_seconds(),
-        s.march_seconds(), s.contour_seconds(), outcome_.run_seconds, status.ok() ? "" : ": ",
-        status.error_message());
+        s.march_seconds(), s.contour_seconds(), outcome_.run_seconds,
+        s.has_machining()
+            ? absl::StrFormat(" passes=%d residual_area=%.6g", outcome_.passes_emitted,
+                              s.machining().coverage().residual_area())
+            : std::string(),
+        status.ok() ? "" : ": ", status.error_message());
     EndJob(status);
   }
 
@@ -432,7 +436,8 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
   // max_unsent_levels events wait; false stops the job.
   bool Emit(Response&& event) {
     std::unique_lock<std::mutex> lock(mu_);
-    if (event.has_level()) {
+    // Levels and pass batches are the bulk of a stream: both wait for room.
+    if (event.has_level() || event.has_passes()) {
       const Clock::time_point give_up = Clock::now() + service_->options_.stall_timeout;
       const size_t max_unsent = std::max<uint32_t>(service_->options_.max_unsent_levels, 1);
       while (!broken_ && !StopRequested() && pending_.size() >= max_unsent) {
@@ -622,6 +627,9 @@ grpc::ServerUnaryReactor* PocketingService::GetServerInfo(grpc::CallbackServerCo
   response->set_default_tolerance(kDefaultTolerance);
   response->set_default_scheme(ToProtoScheme(kDefaultScheme));
   response->set_draining(draining());
+  // "machining": GenerateToolpathRequest.machining is honoured (passes and
+  // coverage are streamed).
+  response->add_features("machining");
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
   reactor->Finish(grpc::Status::OK);
   return reactor;
