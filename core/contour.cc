@@ -286,14 +286,17 @@ std::vector<ContourLoop> TraceContours(const Grid& grid, std::span<const double>
 
 std::vector<ContourLoop> TraceContoursNear(const Grid& grid, std::span<const double> values,
                                            double level, std::span<const uint32_t> nodes,
-                                           ContourStats* stats, bool* complete) {
+                                           ContourStats* stats, bool* complete,
+                                           std::vector<uint64_t>* scratch) {
   const PaddedField field(grid, values, level);
   const uint64_t cells_x = uint64_t{grid.width} + 1;
   const uint64_t cell_count = cells_x * (uint64_t{grid.height} + 1);
   // One bit per padded cell: the cells with a corner among `nodes`, visited
   // below in row-major order. Grid node (i, j) is padded node (i+1, j+1), a
   // corner of padded cells (i..i+1, j..j+1).
-  std::vector<uint64_t> marked((cell_count + 63) / 64, 0);
+  std::vector<uint64_t> own;
+  std::vector<uint64_t>& marked = scratch != nullptr ? *scratch : own;
+  if (marked.size() != (cell_count + 63) / 64) marked.assign((cell_count + 63) / 64, 0);
   uint64_t first_word = marked.size(), last_word = 0;
   for (uint32_t n : nodes) {
     const uint64_t i = n % grid.width, j = n / grid.width;
@@ -314,6 +317,16 @@ std::vector<ContourLoop> TraceContoursNear(const Grid& grid, std::span<const dou
       const double v[4] = {field.Value(I, J), field.Value(I + 1, J), field.Value(I + 1, J + 1),
                            field.Value(I, J + 1)};
       tracer.Cell(I, J, v);
+    }
+  }
+  if (scratch != nullptr) {
+    // Every marked word is one of the nodes' cells' words: clear those.
+    for (uint32_t n : nodes) {
+      const uint64_t i = n % grid.width, j = n / grid.width;
+      marked[(j * cells_x + i) / 64] = 0;
+      marked[(j * cells_x + i + 1) / 64] = 0;
+      marked[((j + 1) * cells_x + i) / 64] = 0;
+      marked[((j + 1) * cells_x + i + 1) / 64] = 0;
     }
   }
   return tracer.Loops(complete);

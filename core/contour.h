@@ -74,9 +74,14 @@ std::vector<ContourLoop> TraceContours(const Grid& grid, std::span<const double>
 // through it; *complete (when given) is then false and the loops must not
 // be used. A loop all of whose cells were left out is simply missing, so
 // the caller must know where the level can be (see toolpath.cc).
+// `scratch`, when given, holds the one-bit-per-cell marks between calls
+// (all zero between calls; it is cleared on return at a cost in proportion
+// to nodes.size()), so that repeated calls on one grid allocate and fault
+// in that memory once instead of once per call.
 std::vector<ContourLoop> TraceContoursNear(const Grid& grid, std::span<const double> values,
                                            double level, std::span<const uint32_t> nodes,
-                                           ContourStats* stats = nullptr, bool* complete = nullptr);
+                                           ContourStats* stats = nullptr, bool* complete = nullptr,
+                                           std::vector<uint64_t>* scratch = nullptr);
 
 // SignedArea returns the shoelace area of a closed polygon (> 0: counter-
 // clockwise).

@@ -67,6 +67,12 @@ OffsetProjector::OffsetProjector(const Boundary& boundary, double h, double tole
 
 namespace {
 
+// ParamAt returns the marcher's closest-point parameter of `node`, or 0 when
+// the marcher keeps none (no Bézier feature: lines and arcs need no seed).
+float ParamAt(std::span<const float> node_params, uint32_t node) {
+  return node_params.empty() ? 0.0f : node_params[node];
+}
+
 // Projection is the state of one Project() call.
 class Projection {
  public:
@@ -269,7 +275,7 @@ class Projection {
       for (uint32_t node : {v.below, v.above}) {
         const uint32_t f = node_features[node];
         if (f == kNoFeature) continue;
-        add(f, ClosestPointNear(features_[f], v.point, node_params[node]));
+        add(f, ClosestPointNear(features_[f], v.point, ParamAt(node_params, node)));
       }
     }
     if (elements.size() < 2 || elements.size() > 8) return false;
@@ -777,7 +783,7 @@ Contour OffsetProjector::Project(const ContourLoop& loop, double level,
   pts.reserve(loop.vertices.size());
   for (const ContourVertex& v : loop.vertices) {
     const uint32_t cand[2] = {node_features[v.below], node_features[v.above]};
-    const float seeds[2] = {node_params[v.below], node_params[v.above]};
+    const float seeds[2] = {ParamAt(node_params, v.below), ParamAt(node_params, v.above)};
     if (std::optional<LoopPoint> q = proj.ProjectVertex(v.point, cand, seeds, 2)) {
       pts.push_back(*q);
     } else {

@@ -63,7 +63,8 @@ class OffsetProjector {
 
   // Project returns the exact level-`level` contour traced by `loop`.
   // `node_features` and `node_params` are the marcher's per-node features and
-  // parameters (FastMarcher::features(), feature_params()). The contour has
+  // parameters (FastMarcher::features(), feature_params(); empty params
+  // when the boundary has no Bézier feature, which need none). The contour has
   // points and segments (lines, arcs, polylines for spline offsets), in the
   // loop's orientation; no points when nothing could be projected.
   Contour Project(const ContourLoop& loop, double level, std::span<const uint32_t> node_features,

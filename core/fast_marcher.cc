@@ -34,14 +34,26 @@ inline double SolveTwoSided(double a, double b, double hh) {
   return 0.5 * (a + b + std::sqrt(2.0 * hh * hh - d * d));
 }
 
+// BucketReserve is how many entries each queue bucket reserves up front: a
+// front crossing the whole grid holds about width + height nodes, spread
+// over the kBucketsPerCell buckets of a cell with a few pushed twice.
+size_t BucketReserve(const Grid& grid) {
+  return std::min<size_t>((size_t{grid.width} + grid.height) / 4, size_t{1} << 16);
+}
+
+// The eight neighbours in a fixed order: W, E, S, N, then SW, SE, NW, NE.
+constexpr int kDi[8] = {-1, 1, 0, 0, -1, 1, -1, 1};
+constexpr int kDj[8] = {0, 0, -1, 1, -1, -1, 1, 1};
+
 }  // namespace
 
 FastMarcher::FastMarcher(const Grid& grid, Scheme scheme, std::span<const Feature> features)
     : grid_(grid),
       scheme_(scheme),
       boundary_features_(features),
+      inv_width_(grid.width > 0 ? 1.0 / grid.width : 0.0),
       bucket_width_(grid.h > 0.0 && std::isfinite(grid.h) ? grid.h / kBucketsPerCell : 1.0),
-      queue_(bucket_width_, kRingBuckets) {
+      queue_(bucket_width_, kRingBuckets, BucketReserve(grid)) {
   const uint64_t n = grid_.node_count();
   value_ = internal::NodeArray<double>(n);
   std::fill(value_.data(), value_.data() + n, kInf);
@@ -50,7 +62,9 @@ FastMarcher::FastMarcher(const Grid& grid, Scheme scheme, std::span<const Featur
     // Not filled: a Far node's feature is never read (the state says Far),
     // and finalization writes kNoFeature where the march never came.
     feature_ = internal::NodeArray<uint32_t>(n);
-    feature_t_ = internal::NodeArray<float>(n);  // zero: 0.0f
+    keep_params_ = std::any_of(features.begin(), features.end(),
+                               [](const Feature& f) { return f.kind == FeatureKind::kBezier; });
+    if (keep_params_) feature_t_ = internal::NodeArray<float>(n);  // zero: 0.0f
   }
 }
 
@@ -62,7 +76,7 @@ void FastMarcher::Seed(uint32_t node, double value, uint32_t feature, double t) 
   value_[node] = value;
   if (scheme_ == Scheme::kExact) {
     feature_[node] = feature;
-    feature_t_[node] = static_cast<float>(t);
+    if (keep_params_) feature_t_[node] = static_cast<float>(t);
   }
 }
 
@@ -177,8 +191,20 @@ double FastMarcher::DiagonalSolution(uint32_t node, uint32_t i, uint32_t j) cons
 
 void FastMarcher::Expand(uint32_t node) {
   const uint32_t w = grid_.width;
-  const uint32_t i = node % w;
-  const uint32_t j = node / w;
+  // node / w through the reciprocal (exact after the correction: the
+  // product is within one of the quotient), cheaper than a division.
+  uint32_t j = static_cast<uint32_t>(static_cast<double>(node) * inv_width_);
+  if (uint64_t{j} * w > node) {
+    --j;
+  } else if (uint64_t{j + 1} * w <= node) {
+    ++j;
+  }
+  const uint32_t i = node - j * w;
+  // Two nodes from the border, every neighbour's own stencil is on the grid.
+  if (i - 2u < w - 4u && j - 2u < grid_.height - 4u) {
+    ExpandInterior(node, i, j);
+    return;
+  }
   const bool has_w = i > 0, has_e = i + 1 < w, has_s = j > 0, has_n = j + 1 < grid_.height;
   // Neighbours in a fixed order: W, E, S, N, then SW, SE, NW, NE.
   struct Neighbour {
@@ -232,12 +258,71 @@ void FastMarcher::Expand(uint32_t node) {
 
 void FastMarcher::ExactUpdate(uint32_t from, uint32_t to, uint32_t i, uint32_t j, uint8_t state) {
   const uint32_t f = feature_[from];
-  const CurvePoint cp =
-      ClosestPointNear(boundary_features_[f], grid_.Position(i, j), feature_t_[from]);
+  const CurvePoint cp = ClosestPointNear(boundary_features_[f], grid_.Position(i, j),
+                                         keep_params_ ? feature_t_[from] : 0.0f);
   if (state == kFar || cp.distance < value_[to]) {
     feature_[to] = f;
-    feature_t_[to] = static_cast<float>(cp.parameter);
+    if (keep_params_) feature_t_[to] = static_cast<float>(cp.parameter);
     Offer(to, cp.distance);
+  }
+}
+
+void FastMarcher::ExpandInterior(uint32_t node, uint32_t i, uint32_t j) {
+  // The same updates as Expand's, in the same order, without bounds checks.
+  const int64_t w = grid_.width;
+  int64_t offset[8];
+  for (int k = 0; k < 8; ++k) offset[k] = kDj[k] * w + kDi[k];
+  if (scheme_ == Scheme::kExact) {
+    const uint32_t f = feature_[node];
+    if (f == kNoFeature) return;
+    const Feature& feature = boundary_features_[f];
+    const float seed = keep_params_ ? feature_t_[node] : 0.0f;
+    for (int k = 0; k < 8; ++k) {
+      const uint32_t n = static_cast<uint32_t>(node + offset[k]);
+      // A neighbour that carries f already has its distance to f.
+      const uint8_t state = state_[n];
+      if (state >= kAlive || (state == kTrial && feature_[n] == f)) continue;
+      const CurvePoint cp = ClosestPointNear(feature, grid_.Position(i + kDi[k], j + kDj[k]), seed);
+      if (state == kFar || cp.distance < value_[n]) {
+        feature_[n] = f;
+        if (keep_params_) feature_t_[n] = static_cast<float>(cp.parameter);
+        Offer(n, cp.distance);
+      }
+    }
+    return;
+  }
+  const double h = grid_.h;
+  const double diagonal_h = std::sqrt(2.0) * h;
+  auto alive = [this](uint32_t n) { return state_[n] == kAlive ? value_[n] : kInf; };
+  auto axis = [&](uint32_t n) {
+    return SolveTwoSided(
+        std::min(alive(n - 1), alive(n + 1)),
+        std::min(alive(static_cast<uint32_t>(n - w)), alive(static_cast<uint32_t>(n + w))), h);
+  };
+  auto diagonal = [&](uint32_t n) {
+    return SolveTwoSided(
+        std::min(alive(static_cast<uint32_t>(n - w - 1)), alive(static_cast<uint32_t>(n + w + 1))),
+        std::min(alive(static_cast<uint32_t>(n - w + 1)), alive(static_cast<uint32_t>(n + w - 1))),
+        diagonal_h);
+  };
+  const bool multi = scheme_ == Scheme::kMultiStencil;
+  const int count = multi ? 8 : 4;
+  for (int k = 0; k < count; ++k) {
+    const uint32_t n = static_cast<uint32_t>(node + offset[k]);
+    const uint8_t state = state_[n];
+    if (state >= kAlive) continue;  // Alive or outside
+    // As in Expand: only the stencil `node` belongs to has changed, unless n
+    // has never been solved.
+    const bool first = state == kFar;
+    double t;
+    if (k < 4) {
+      t = axis(n);
+      if (multi && first) t = std::min(t, diagonal(n));
+    } else {
+      const double d = diagonal(n);
+      t = first ? std::min(axis(n), d) : d;
+    }
+    Offer(n, t);
   }
 }
 

@@ -44,8 +44,9 @@
 // expand, are seen): the other stencil's Alive set has not changed since n
 // last solved it, and n's tentative value already holds that solution.
 // kExact measures the distance to f(m) only when n does not carry f(m)
-// already. Memory: 9 bytes per node (a double and a state byte), 17 for
-// kExact (plus a feature index and a float parameter), and the band.
+// already. Memory: 9 bytes per node (a double and a state byte), 13 for
+// kExact (plus a feature index), 17 when the boundary has Bézier spans (plus
+// a float parameter, their Newton seed), and the band.
 
 #ifndef POCKETING_CORE_FAST_MARCHER_H_
 #define POCKETING_CORE_FAST_MARCHER_H_
@@ -131,6 +132,9 @@ class FastMarcher {
   // only; empty spans otherwise). Unspecified for a node not reached() until
   // done() (then kNoFeature). Parameters are stored as float: they seed
   // Newton-Raphson, they are not the result (values are computed in double).
+  // They are kept only when some feature is a Bézier span: closest points on
+  // lines and arcs are closed form and ignore the seed, so without Bézier
+  // spans feature_params() is empty and the march saves 4 bytes per node.
   std::span<const uint32_t> features() const { return feature_.span(); }
   std::span<const float> feature_params() const { return feature_t_.span(); }
 
@@ -168,6 +172,9 @@ class FastMarcher {
     queue_.Push(t, node);
   }
   void ExactUpdate(uint32_t from, uint32_t to, uint32_t i, uint32_t j, uint8_t state);
+  // ExpandInterior is Expand for a node none of whose eight neighbours is
+  // off the grid (every node of a pocket's region: see kGridMargin).
+  void ExpandInterior(uint32_t node, uint32_t i, uint32_t j);
 
   Grid grid_;
   Scheme scheme_;
@@ -176,6 +183,8 @@ class FastMarcher {
   internal::NodeArray<uint8_t> state_;
   internal::NodeArray<uint32_t> feature_;
   internal::NodeArray<float> feature_t_;
+  bool keep_params_ = false;  // kExact with a Bézier feature (see feature_params)
+  double inv_width_;          // 1 / grid width, for the node -> (i, j) split
   double bucket_width_;
   internal::BandQueue queue_;
   std::vector<uint32_t> seeds_;

@@ -50,7 +50,15 @@ std::vector<InitialNode> InitializeNearBoundary(const Boundary& boundary, const 
       }
     }
   }
+  // Counted first so that the list is allocated once: growing it by
+  // doubling would fault fresh pages for every copy (a page fault can cost
+  // tens of microseconds on a virtual machine).
+  size_t count = 0;
+  for (uint64_t k = first_word; k <= last_word && k < marked.size(); ++k) {
+    count += static_cast<size_t>(std::popcount(marked[k]));
+  }
   std::vector<InitialNode> nodes;
+  nodes.reserve(count);
   for (uint64_t k = first_word; k <= last_word && k < marked.size(); ++k) {
     for (uint64_t bits = marked[k]; bits != 0; bits &= bits - 1) {
       nodes.push_back({static_cast<uint32_t>(k * 64 + std::countr_zero(bits)), 0.0, 0, 0.0});

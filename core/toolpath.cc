@@ -137,8 +137,27 @@ int DropEnclosedDuplicates(std::vector<Contour>& contours) {
 //  - two loops, or two parts of one loop more than 4h apart along it, whose
 //    raw vertices come within 2h of each other: a neck narrower than the
 //    grid can resolve may join or part them.
+// TopologyScratch is TopologyDoubt's memory, kept from one level to the
+// next so that it is allocated (and its pages faulted in) once per job.
+struct TopologyScratch {
+  struct Entry {
+    uint32_t loop;
+    uint32_t next;  // the next entry of the same bucket, or kEnd
+    double s;       // arc length along the loop
+    Vec2 p;
+    int64_t i, j;  // the bucket
+  };
+  struct Slot {
+    int64_t i = 0, j = 0;
+    uint32_t head = std::numeric_limits<uint32_t>::max();
+  };
+  std::vector<Entry> entries;
+  std::vector<Slot> table;
+  std::vector<double> perimeter;
+};
+
 std::string TopologyDoubt(const std::vector<ContourLoop>& loops, const ContourStats& stats,
-                          double h) {
+                          double h, TopologyScratch& scratch) {
   if (stats.saddle_cells > 0) {
     return absl::StrCat("the level pinches within a grid cell near (", stats.first_saddle.x, ", ",
                         stats.first_saddle.y, "); ", stats.saddle_cells, " such cells");
@@ -147,18 +166,15 @@ std::string TopologyDoubt(const std::vector<ContourLoop>& loops, const ContourSt
   // are then in the same or in adjacent buckets. The buckets are an
   // open-addressed table of linked lists (no allocation per bucket), and
   // each pair of buckets is visited once.
-  struct Entry {
-    uint32_t loop;
-    uint32_t next;  // the next entry of the same bucket, or kEnd
-    double s;       // arc length along the loop
-    Vec2 p;
-    int64_t i, j;  // the bucket
-  };
+  using Entry = TopologyScratch::Entry;
+  using Slot = TopologyScratch::Slot;
   constexpr uint32_t kEnd = std::numeric_limits<uint32_t>::max();
   const double cell = 2.0 * h;
   const double near2 = cell * cell;
-  std::vector<Entry> entries;
-  std::vector<double> perimeter(loops.size(), 0.0);
+  std::vector<Entry>& entries = scratch.entries;
+  entries.clear();
+  std::vector<double>& perimeter = scratch.perimeter;
+  perimeter.assign(loops.size(), 0.0);
   for (uint32_t l = 0; l < loops.size(); ++l) {
     const auto& v = loops[l].vertices;
     Box box;
@@ -178,11 +194,8 @@ std::string TopologyDoubt(const std::vector<ContourLoop>& loops, const ContourSt
   if (entries.empty()) return "";
   size_t capacity = 16;
   while (capacity < 2 * entries.size()) capacity *= 2;
-  struct Slot {
-    int64_t i = 0, j = 0;
-    uint32_t head = kEnd;
-  };
-  std::vector<Slot> table(capacity);
+  std::vector<Slot>& table = scratch.table;
+  table.assign(capacity, Slot{});
   auto slot_of = [&](int64_t i, int64_t j) -> Slot& {
     uint64_t hash = static_cast<uint64_t>(i) * 0x9E3779B97F4A7C15ull ^
                     static_cast<uint64_t>(j) * 0xC2B2AE3D27D4EB4Full;
@@ -328,6 +341,9 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
   // grid is traced.
   const double window = 2.0 * grid.h;
   std::vector<uint32_t> alive_log, near_nodes;
+  // Per-level scratch kept for the whole job (see TopologyScratch).
+  std::vector<uint64_t> cell_marks;
+  TopologyScratch topology_scratch;
   std::vector<Contour> previous;
   OuterIndex previous_outers;
   for (uint32_t k = 0; options.max_levels == 0 || k < options.max_levels; ++k) {
@@ -363,7 +379,8 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
         seeds_near.insert(seeds_near.end(), near_nodes.begin(), near_nodes.end());
         nodes = seeds_near;
       }
-      loops = TraceContoursNear(grid, values, offset, nodes, &contour_stats, &complete);
+      loops =
+          TraceContoursNear(grid, values, offset, nodes, &contour_stats, &complete, &cell_marks);
     }
     if (!complete) {
       // The whole grid, with the outside marked (the march leaves it Far).
@@ -385,7 +402,7 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
       contour.is_hole = loop.signed_area < 0.0;
       level.contours.push_back(std::move(contour));
     }
-    level.topology_note = TopologyDoubt(loops, contour_stats, grid.h);
+    level.topology_note = TopologyDoubt(loops, contour_stats, grid.h, topology_scratch);
     if (projector) {
       if (const int dropped = DropEnclosedDuplicates(level.contours); dropped > 0) {
         absl::StrAppend(&level.topology_note, level.topology_note.empty() ? "" : "; ", dropped,

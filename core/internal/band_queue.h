@@ -42,8 +42,15 @@ class BandQueue {
   // BandQueue makes an empty queue with buckets `bucket_width` wide (> 0,
   // finite) and a ring of `ring_buckets` (a power of two) ahead of the
   // current bucket.
-  BandQueue(double bucket_width, uint32_t ring_buckets)
-      : inv_width_(1.0 / bucket_width), mask_(ring_buckets - 1), ring_(ring_buckets) {}
+  // `bucket_reserve` entries are reserved in each bucket up front: a bucket
+  // that grows by doubling faults in fresh pages for every copy.
+  BandQueue(double bucket_width, uint32_t ring_buckets, size_t bucket_reserve = 0)
+      : inv_width_(1.0 / bucket_width), mask_(ring_buckets - 1), ring_(ring_buckets) {
+    if (bucket_reserve == 0) return;
+    for (std::vector<uint32_t>& b : ring_) b.reserve(bucket_reserve);
+    current_entries_.reserve(bucket_reserve);
+    deferred_.reserve(bucket_reserve);
+  }
 
   // empty reports whether no entry is queued.
   bool empty() const { return size_ == 0; }

@@ -38,11 +38,31 @@ class NodeArray {
     if (size == 0) return;
     bytes_ = size * sizeof(T);
 #if defined(__linux__)
-    void* p = mmap(nullptr, bytes_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (bytes_ < kHugePage) {
+      void* p = mmap(nullptr, bytes_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+      if (p == MAP_FAILED) throw std::bad_alloc();
+      data_ = static_cast<T*>(p);
+      return;
+    }
+    // A huge page only backs a 2 MiB-aligned 2 MiB range of the mapping: an
+    // unaligned start or end would be faulted 4 KiB at a time (up to 511
+    // faults each, and on a virtual machine a fault can cost tens of
+    // microseconds). So the mapping is 2 MiB-aligned (over-map, trim) and
+    // its length rounded up to whole huge pages; the rounding is virtual
+    // until touched and at most 2 MiB per array.
+    bytes_ = (bytes_ + kHugePage - 1) / kHugePage * kHugePage;
+    void* p = mmap(nullptr, bytes_ + kHugePage, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS,
+                   -1, 0);
     if (p == MAP_FAILED) throw std::bad_alloc();
+    const uintptr_t at = reinterpret_cast<uintptr_t>(p);
+    const uintptr_t aligned = (at + kHugePage - 1) / kHugePage * kHugePage;
+    if (aligned > at) munmap(p, aligned - at);
+    if (aligned + bytes_ < at + bytes_ + kHugePage) {
+      munmap(reinterpret_cast<void*>(aligned + bytes_), at + kHugePage - aligned);
+    }
     // Only a hint: without transparent huge pages the array works the same.
-    if (bytes_ >= (size_t{2} << 20)) madvise(p, bytes_, MADV_HUGEPAGE);
-    data_ = static_cast<T*>(p);
+    madvise(reinterpret_cast<void*>(aligned), bytes_, MADV_HUGEPAGE);
+    data_ = reinterpret_cast<T*>(aligned);
 #else
     data_ = static_cast<T*>(std::calloc(size, sizeof(T)));
     if (data_ == nullptr) throw std::bad_alloc();
@@ -78,6 +98,8 @@ class NodeArray {
   size_t bytes() const { return bytes_; }
 
  private:
+  static constexpr size_t kHugePage = size_t{2} << 20;
+
   void Release() {
     if (data_ == nullptr) return;
 #if defined(__linux__)
