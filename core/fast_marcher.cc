@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <system_error>
+#include <thread>
 #include <utility>
 
 namespace pocketing {
@@ -34,6 +36,10 @@ inline double SolveTwoSided(double a, double b, double hh) {
   return 0.5 * (a + b + std::sqrt(2.0 * hh * hh - d * d));
 }
 
+// From this many nodes up, two threads set the arrays up (a thread costs
+// about as much to start as faulting in a few hundred kilobytes).
+constexpr uint64_t kNodesForTwoThreads = uint64_t{1} << 20;
+
 // BucketReserve is how many entries each queue bucket reserves up front: a
 // front crossing the whole grid holds about width + height nodes, spread
 // over the kBucketsPerCell buckets of a cell with a few pushed twice.
@@ -56,7 +62,6 @@ FastMarcher::FastMarcher(const Grid& grid, Scheme scheme, std::span<const Featur
       queue_(bucket_width_, kRingBuckets, BucketReserve(grid)) {
   const uint64_t n = grid_.node_count();
   value_ = internal::NodeArray<double>(n);
-  std::fill(value_.data(), value_.data() + n, kInf);
   state_ = internal::NodeArray<uint8_t>(n);  // zero: kFar
   if (scheme_ == Scheme::kExact) {
     // Not filled: a Far node's feature is never read (the state says Far),
@@ -65,6 +70,35 @@ FastMarcher::FastMarcher(const Grid& grid, Scheme scheme, std::span<const Featur
     keep_params_ = std::any_of(features.begin(), features.end(),
                                [](const Feature& f) { return f.kind == FeatureKind::kBezier; });
     if (keep_params_) feature_t_ = internal::NodeArray<float>(n);  // zero: 0.0f
+  }
+  // Setting up is mostly the kernel zeroing the arrays' fresh pages on first
+  // touch (on a virtual machine, backing them too: measured 0.5-1 GB/s), so
+  // every page is touched here, by two threads on a large grid, rather than
+  // by the seeding and the march one page at a time. The bytes written are
+  // the values' +inf and zeros the kernel already put in the other arrays.
+  auto prepare = [this](uint64_t begin, uint64_t end) {
+    std::fill(value_.data() + begin, value_.data() + end, kInf);
+    constexpr uint64_t kPage = 4096;
+    for (uint64_t k = begin; k < end; k += kPage) state_[k] = kFar;
+    if (!feature_.empty()) {
+      for (uint64_t k = begin; k < end; k += kPage / sizeof(uint32_t)) feature_[k] = 0;
+    }
+    if (!feature_t_.empty()) {
+      for (uint64_t k = begin; k < end; k += kPage / sizeof(float)) feature_t_[k] = 0.0f;
+    }
+  };
+  if (n < kNodesForTwoThreads) {
+    prepare(0, n);
+    return;
+  }
+  const uint64_t half = n / 2 / 4096 * 4096;  // page-aligned for every array
+  try {
+    std::thread helper(prepare, half, n);
+    prepare(0, half);
+    helper.join();
+  } catch (const std::system_error&) {
+    // No thread to be had (only its construction throws): all of it here.
+    prepare(0, n);
   }
 }
 

@@ -154,10 +154,14 @@ class BandQueue {
   static constexpr int64_t kLastBucket = int64_t{1} << 61;
 
   int64_t BucketOf(double key) const {
-    const double x = std::floor(key * inv_width_);
+    const double x = key * inv_width_;
     if (!(x < static_cast<double>(kLastBucket))) return kLastBucket;  // huge, +inf or NaN
     if (!(x > -static_cast<double>(kLastBucket))) return -kLastBucket;
-    return static_cast<int64_t>(x);
+    // floor(x) by truncation and a correction below zero: std::floor is a
+    // library call on baseline x86-64 (no SSE4.1 round), and this runs for
+    // every push.
+    const int64_t b = static_cast<int64_t>(x);
+    return b - static_cast<int64_t>(static_cast<double>(b) > x);
   }
 
   // Redistribute moves every overflow entry that now falls within the ring
