@@ -42,8 +42,15 @@ class BandQueue {
   // BandQueue makes an empty queue with buckets `bucket_width` wide (> 0,
   // finite) and a ring of `ring_buckets` (a power of two) ahead of the
   // current bucket.
-  BandQueue(double bucket_width, uint32_t ring_buckets)
-      : inv_width_(1.0 / bucket_width), mask_(ring_buckets - 1), ring_(ring_buckets) {}
+  // `bucket_reserve` entries are reserved in each bucket up front: a bucket
+  // that grows by doubling faults in fresh pages for every copy.
+  BandQueue(double bucket_width, uint32_t ring_buckets, size_t bucket_reserve = 0)
+      : inv_width_(1.0 / bucket_width), mask_(ring_buckets - 1), ring_(ring_buckets) {
+    if (bucket_reserve == 0) return;
+    for (std::vector<uint32_t>& b : ring_) b.reserve(bucket_reserve);
+    current_entries_.reserve(bucket_reserve);
+    deferred_.reserve(bucket_reserve);
+  }
 
   // empty reports whether no entry is queued.
   bool empty() const { return size_ == 0; }
@@ -147,10 +154,14 @@ class BandQueue {
   static constexpr int64_t kLastBucket = int64_t{1} << 61;
 
   int64_t BucketOf(double key) const {
-    const double x = std::floor(key * inv_width_);
+    const double x = key * inv_width_;
     if (!(x < static_cast<double>(kLastBucket))) return kLastBucket;  // huge, +inf or NaN
     if (!(x > -static_cast<double>(kLastBucket))) return -kLastBucket;
-    return static_cast<int64_t>(x);
+    // floor(x) by truncation and a correction below zero: std::floor is a
+    // library call on baseline x86-64 (no SSE4.1 round), and this runs for
+    // every push.
+    const int64_t b = static_cast<int64_t>(x);
+    return b - static_cast<int64_t>(static_cast<double>(b) > x);
   }
 
   // Redistribute moves every overflow entry that now falls within the ring
