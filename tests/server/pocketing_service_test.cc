@@ -14,10 +14,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
 #include <cstdint>
 #include <cstdio>
 #include <functional>
 #include <limits>
+#include <mutex>
 #include <numbers>
 #include <string>
 #include <thread>
@@ -25,6 +27,8 @@
 
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpcpp/generic/generic_stub.h"
+#include "server/internal/fault_injection.h"
+#include "server/job_runner.h"
 #include "server/rpc_status.h"
 #include "tests/server/server_test_util.h"
 #include "tests/testing/fixtures.h"
@@ -740,18 +744,67 @@ TEST_F(ServiceTest, ManyConcurrentClientsEachGetTheirOwnResult) {
 
 // --- Streaming latency.
 
-TEST_F(ServiceTest, FirstLevelArrivesLongBeforeTheJobEnds) {
+// FirstLevelGate holds the solver back before it emits its second level
+// until the client has received the first one (bounded: 30 s), and records
+// whether that happened. If a level were only sent once the job ended, the
+// gate would time out and first_level_streamed stay false: the test shows
+// streaming as a fact of the order of events, not as a timing.
+struct FirstLevelGate {
+  std::mutex mu;
+  std::condition_variable cv;
+  bool client_has_first_level = false;
+  bool first_level_streamed = false;
+  bool gate_reached = false;
+};
+FirstLevelGate* g_gate = nullptr;
+
+void HoldSecondLevel(const PreparedJob&, int64_t level) {
+  if (level != 1 || g_gate == nullptr) return;
+  std::unique_lock<std::mutex> lock(g_gate->mu);
+  g_gate->gate_reached = true;
+  g_gate->first_level_streamed = g_gate->cv.wait_for(lock, std::chrono::seconds(30),
+                                                     [] { return g_gate->client_has_first_level; });
+}
+
+TEST_F(ServiceTest, FirstLevelArrivesBeforeTheSecondIsSolved) {
   Start(testing::TestServerOptions(1, 1));
+  FirstLevelGate gate;
+  g_gate = &gate;
+  const internal::SolverFaultHook previous =
+      internal::SetSolverFaultHookForTesting(&HoldSecondLevel);
   // 100 x 100, R = 1, S = 2: levels at 1, 3, ..., 49 on a 1005^2 grid.
-  const StreamResult stream = testing::RunStream(*stub_, RectangleRequest(100, 100, 1.0, 2.0, 0.1));
-  ASSERT_TRUE(stream.status.ok()) << stream.status.error_message();
-  const uint32_t levels = stream.events.back().summary().level_count();
+  const auto start = std::chrono::steady_clock::now();
+  OpenStream stream(*stub_, RectangleRequest(100, 100, 1.0, 2.0, 0.1));
+  v1::GenerateToolpathResponse event;
+  double first_level_seconds = -1.0;
+  std::vector<v1::GenerateToolpathResponse> events;
+  while (stream.Read(&event)) {
+    if (event.has_level() && first_level_seconds < 0.0) {
+      first_level_seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      std::lock_guard<std::mutex> lock(gate.mu);
+      gate.client_has_first_level = true;
+      gate.cv.notify_all();
+    }
+    events.push_back(event);
+  }
+  const StreamResult rest = stream.ReadAll();
+  const double total_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  internal::SetSolverFaultHookForTesting(previous);
+  g_gate = nullptr;
+  ASSERT_TRUE(rest.status.ok()) << rest.status.error_message();
+  ASSERT_FALSE(events.empty());
+  ASSERT_TRUE(events.back().has_summary());
+  const uint32_t levels = events.back().summary().level_count();
   std::printf("time to first level %.3f s, whole job %.3f s (%u levels, %llu nodes)\n",
-              stream.first_level_seconds, stream.total_seconds, levels,
-              static_cast<unsigned long long>(stream.events.back().summary().grid_nodes()));
+              first_level_seconds, total_seconds, levels,
+              static_cast<unsigned long long>(events.back().summary().grid_nodes()));
   ASSERT_GE(levels, 10u);
-  ASSERT_GT(stream.first_level_seconds, 0.0);
-  EXPECT_LT(stream.first_level_seconds, 0.5 * stream.total_seconds);
+  EXPECT_TRUE(gate.gate_reached);
+  // The client held the first level while the solver waited before the
+  // second: level 0 was streamed while the job was still running.
+  EXPECT_TRUE(gate.first_level_streamed);
 }
 
 // --- Machining.
