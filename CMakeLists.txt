@@ -13,9 +13,24 @@ endif()
 option(POCKETING_BUILD_TESTS "Build the tests" ON)
 option(POCKETING_BUILD_BENCH "Build the benchmarks" ON)
 set(POCKETING_SANITIZE "" CACHE STRING "Sanitizers to build with: '', 'address,undefined' or 'thread'")
+# POCKETING_FUZZ builds tests/fuzz's libFuzzer target (clang only). Use a
+# build dir of its own: everything is compiled with ASan, UBSan and libFuzzer's
+# coverage instrumentation. Build only the target request_fuzzer there.
+option(POCKETING_FUZZ "Build the libFuzzer target request_fuzzer (clang++)" OFF)
 
 # Warnings are errors in our own code. Third-party headers come in as SYSTEM.
 add_compile_options(-Wall -Wextra -Werror)
+if(POCKETING_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "POCKETING_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  if(POCKETING_SANITIZE)
+    message(FATAL_ERROR "POCKETING_FUZZ brings its own sanitizers: leave POCKETING_SANITIZE empty")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+    -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 if(POCKETING_SANITIZE)
   add_compile_options(-fsanitize=${POCKETING_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${POCKETING_SANITIZE})
@@ -42,4 +57,6 @@ if(POCKETING_BUILD_BENCH)
 endif()
 if(POCKETING_BUILD_TESTS)
   add_subdirectory(tests)
+elseif(POCKETING_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -20,4 +20,32 @@ echo "test.sh: image stage: docker/test-image.sh"
 docker/test-image.sh --pocket "$build/client/pocket"
 # ---- End of the container image stage.
 
+# ---- Stages: sanitizers and fuzzing (issue 8). Each has its own build dir
+# under build/, compiled with clang 14, and builds only the targets it runs.
+# Budget: these three stages together about 12 minutes on 2 cores from a cold
+# cache. Each stage prints how long it took.
+san_cmake=(-G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++
+  -DPOCKETING_BUILD_BENCH=OFF)
+if command -v ccache >/dev/null; then
+  san_cmake+=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+  export CCACHE_BASEDIR="$root"
+fi
+stage_took() { echo "test.sh: $1 stage took $((SECONDS - $2)) s"; }
+
+# ---- Stage: fuzzing. tests/fuzz/request_fuzzer (libFuzzer, ASan, UBSan)
+# for 60 s from the committed seed corpus; any crash, leak, timeout (10 s per
+# input) or memory blow-up (2 GiB) fails the stage and leaves the input in
+# build/fuzz/artifacts/: copy it into tests/fuzz/regressions/ and fix it.
+start=$SECONDS
+fuzz="$root/build/fuzz"
+echo "test.sh: fuzz stage: $fuzz"
+cmake -S "$root" -B "$fuzz" "${san_cmake[@]}" -DPOCKETING_FUZZ=ON -DPOCKETING_BUILD_TESTS=OFF
+ninja -C "$fuzz" -j "$jobs" request_fuzzer
+mkdir -p "$fuzz/artifacts" "$fuzz/corpus"
+"$fuzz/tests/fuzz/request_fuzzer" -max_total_time=60 -timeout=10 -rss_limit_mb=2048 \
+  -max_len=65536 -print_final_stats=1 -artifact_prefix="$fuzz/artifacts/" \
+  "$fuzz/corpus" "$root/tests/fuzz/corpus"
+stage_took fuzz "$start"
+# ---- End of the fuzzing stage.
+
 echo "test.sh: all tests passed"

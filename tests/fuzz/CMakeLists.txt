@@ -1,0 +1,43 @@
+# The request fuzzer (issue 8): request_fuzzer.cc is the target.
+#  - POCKETING_FUZZ=ON (clang, its own build dir, e.g. build/fuzz): the
+#    libFuzzer binary request_fuzzer. scripts/test.sh runs it for 60 s on
+#    corpus/ (the committed seeds).
+#  - the normal build (POCKETING_BUILD_TESTS): request_fuzz_replay, the same
+#    target with a plain main, and one ctest per file of regressions/ (every
+#    crash the fuzzer ever found, label fuzz), plus write_seed_corpus, which
+#    regenerates corpus/:
+#      build/dev/tests/fuzz/write_seed_corpus tests/fuzz/corpus examples/*.json
+add_library(pocketing_fuzz_target STATIC request_fuzzer.cc)
+target_include_directories(pocketing_fuzz_target PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(pocketing_fuzz_target PUBLIC pocketing_runner)
+
+if(POCKETING_FUZZ)
+  add_executable(request_fuzzer request_fuzzer.cc)
+  target_include_directories(request_fuzzer PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(request_fuzzer PRIVATE pocketing_runner)
+  target_link_options(request_fuzzer PRIVATE -fsanitize=fuzzer)
+endif()
+
+if(POCKETING_BUILD_TESTS)
+  add_executable(request_fuzz_replay replay_main.cc)
+  target_link_libraries(request_fuzz_replay PRIVATE pocketing_fuzz_target)
+
+  add_executable(write_seed_corpus write_seed_corpus.cc)
+  target_link_libraries(write_seed_corpus PRIVATE pocketing_reliability_util)
+
+  # One test per regression file; CONFIGURE_DEPENDS picks up new files.
+  file(GLOB POCKETING_FUZZ_REGRESSIONS CONFIGURE_DEPENDS
+    ${CMAKE_CURRENT_SOURCE_DIR}/regressions/*)
+  foreach(input ${POCKETING_FUZZ_REGRESSIONS})
+    get_filename_component(name ${input} NAME)
+    if(name STREQUAL "README.md")
+      continue()
+    endif()
+    add_test(NAME fuzz_regression.${name} COMMAND request_fuzz_replay ${input})
+    set_tests_properties(fuzz_regression.${name} PROPERTIES LABELS fuzz TIMEOUT 60)
+  endforeach()
+  # The whole seed corpus must run clean too (it is what CI's 60 s run
+  # starts from).
+  add_test(NAME fuzz_seed_corpus COMMAND request_fuzz_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
+  set_tests_properties(fuzz_seed_corpus PROPERTIES LABELS fuzz TIMEOUT 300)
+endif()
