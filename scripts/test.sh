@@ -32,6 +32,51 @@ if command -v ccache >/dev/null; then
 fi
 stage_took() { echo "test.sh: $1 stage took $((SECONDS - $2)) s"; }
 
+# ---- Stage: ASan+UBSan. The core, server and client unit tests, the
+# service tests (tests/server, tests/reliability) and the fuzz regression
+# files, with every report fatal (-fno-sanitize-recover=all).
+start=$SECONDS
+asan="$root/build/asan"
+echo "test.sh: ASan+UBSan stage: $asan"
+cmake -S "$root" -B "$asan" "${san_cmake[@]}" -DPOCKETING_SANITIZE=address,undefined
+asan_tests=(geometry_test pocket_test initialization_test fast_marcher_test contour_test
+  toolpath_test exact_offset_test coverage_test machining_test
+  convert_test validation_test job_runner_test worker_pool_test pocketd_flags_test
+  pocketing_service_test pocketd_process_test
+  curves_test loop_assembly_test json_input_test dxf_input_test svg_input_test svg_output_test
+  gcode_output_test jsonl_output_test examples_test pocket_cli_test pocketing_client_test
+  bad_input_test fault_test request_fuzz_replay)
+ninja -C "$asan" -j "$jobs" "${asan_tests[@]}"
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=1 \
+  LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp" \
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir "$asan" --output-on-failure -j "$jobs" --timeout 600 \
+    -L '^(core|server|client|reliability|fuzz)$'
+stage_took ASan+UBSan "$start"
+# ---- End of the ASan+UBSan stage.
+
+# ---- Stage: TSan. The service tests (tests/server: the queue, the reactor,
+# cancellation, drain; tests/reliability's fault tests; the worker pool) and
+# the canary that proves races in our code still show under
+# tests/sanitizers/tsan.supp (which hides only races inside Debian's
+# uninstrumented gRPC, protobuf and abseil). Left out: three tests whose
+# assertions are wall-clock budgets for an uninstrumented solver (TSan slows
+# the march 5-15x), and the SIGTERM drain of a pocketd process, whose signal
+# TSan's deferred delivery does not hand to the main thread in time; all four
+# run in the normal and ASan builds.
+start=$SECONDS
+tsan="$root/build/tsan"
+echo "test.sh: TSan stage: $tsan"
+cmake -S "$root" -B "$tsan" "${san_cmake[@]}" -DPOCKETING_SANITIZE=thread
+ninja -C "$tsan" -j "$jobs" job_runner_test worker_pool_test pocketing_service_test \
+  pocketd_process_test fault_test tsan_canary
+TSAN_OPTIONS="suppressions=$root/tests/sanitizers/tsan.supp second_deadlock_stack=1" \
+  ctest --test-dir "$tsan" --output-on-failure -j "$jobs" --timeout 600 \
+    -L '^(server|reliability|sanitizer)$' \
+    -E 'DeadlinePassingDuringValidationRunsNothing|DeadlinePassingInTheQueueFreesTheSlot|DeadlinePassingWhileMarchingStopsTheWorkerSoon|PocketdProcessTest.ServesThenDrainsOnSigtermAndExitsZero|sigterm_load_test'
+stage_took TSan "$start"
+# ---- End of the TSan stage.
+
 # ---- Stage: fuzzing. tests/fuzz/request_fuzzer (libFuzzer, ASan, UBSan)
 # for 60 s from the committed seed corpus; any crash, leak, timeout (10 s per
 # input) or memory blow-up (2 GiB) fails the stage and leaves the input in

@@ -13,6 +13,7 @@
 #include "absl/strings/str_format.h"
 #include "core/toolpath.h"
 #include "server/convert.h"
+#include "server/internal/tsan_annotations.h"
 #include "server/rpc_status.h"
 #include "spdlog/spdlog.h"
 
@@ -169,6 +170,7 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
   // gRPC reactions.
 
   void OnWriteDone(bool ok) override {
+    internal::CalledBackByGrpc(this);
     // A failed write means the call is over; OnCancel may come later than the
     // worker's next look at the stop flag, so record why now.
     if (!ok) SetStop(ClientGoneReason());
@@ -179,6 +181,7 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
   }
 
   void OnCancel() override {
+    internal::CalledBackByGrpc(this);
     SetStop(ClientGoneReason());
     {
       std::lock_guard<std::mutex> lock(mu_);
@@ -196,7 +199,10 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
     }
   }
 
-  void OnDone() override { Unref(); }
+  void OnDone() override {
+    internal::CalledBackByGrpc(this);
+    Unref();
+  }
 
   // Validation (on the validation pool).
 
@@ -491,6 +497,7 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
       writing_ = true;
       space_.notify_all();
       lock.unlock();
+      internal::HandOffToGrpc(this);
       StartWrite(&in_flight_);
       return;
     }
@@ -498,6 +505,7 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
       finished_ = true;
       const grpc::Status status = final_status_;
       lock.unlock();
+      internal::HandOffToGrpc(this);
       Finish(status);
       return;
     }
@@ -603,7 +611,9 @@ std::string PocketingService::NextJobId() {
 
 grpc::ServerWriteReactor<grpc::ByteBuffer>* PocketingService::GenerateToolpath(
     grpc::CallbackServerContext* context, const grpc::ByteBuffer* request) {
-  return new ToolpathReactor(this, context, request);
+  auto* reactor = new ToolpathReactor(this, context, request);
+  internal::HandOffToGrpc(reactor);
+  return reactor;
 }
 
 grpc::ServerUnaryReactor* PocketingService::GetServerInfo(grpc::CallbackServerContext* context,

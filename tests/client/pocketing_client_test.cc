@@ -199,7 +199,9 @@ TEST(ClientStatusTest, DecodesTheServersDetailsAndSaysWhenItCannot) {
       DecodeStatus(grpc::Status(grpc::StatusCode::INTERNAL, "x", std::string("\xff\xff\x01", 3)));
   EXPECT_TRUE(garbled.details_undecodable);
   EXPECT_THAT(garbled.ToString(), HasSubstr("undecodable"));
-  EXPECT_EQ(StatusCodeName(static_cast<grpc::StatusCode>(99)), "CODE_99");
+  // 20 is no grpc::StatusCode but within the enum's range (values -32 to 31):
+  // 99 could not even be formed (UBSan: load of an invalid enum value).
+  EXPECT_EQ(StatusCodeName(static_cast<grpc::StatusCode>(20)), "CODE_20");
 }
 
 TEST_F(PocketingClientTest, RetriesUnavailableAndQueueFullThenStreams) {
