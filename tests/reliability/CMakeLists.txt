@@ -21,3 +21,8 @@ target_link_libraries(fault_client PRIVATE pocketing_server_test_util)
 pocketing_reliability_test(fault_test)
 target_compile_definitions(fault_test PRIVATE FAULT_CLIENT_PATH="$<TARGET_FILE:fault_client>")
 add_dependencies(fault_test fault_client)
+
+# sigterm_load_test: SIGTERM to a real pocketd under load.
+pocketing_reliability_test(sigterm_load_test pocketing_load)
+target_compile_definitions(sigterm_load_test PRIVATE POCKETD_PATH="$<TARGET_FILE:pocketd>")
+add_dependencies(sigterm_load_test pocketd)
