@@ -74,7 +74,11 @@ struct Shared {
 // its status code.
 int RunCall(v1::PocketingService::Stub& stub, JobKind kind, bool cancel, const LoadOptions& options,
             Clock::time_point run_start, Shared& shared) {
-  const v1::GenerateToolpathRequest request = MakeRequest(kind, options.large_grid_nodes);
+  v1::GenerateToolpathRequest request = MakeRequest(kind, options.large_grid_nodes);
+  if (kind == JobKind::kFile) {
+    request = options.file_request;
+    request.set_label("load-file");
+  }
   CallRecord record;
   record.kind = kind;
   record.cancelled_by_client = cancel;
@@ -204,6 +208,8 @@ const char* JobKindName(JobKind kind) {
       return "large";
     case JobKind::kInvalid:
       return "invalid";
+    case JobKind::kFile:
+      return "file";
   }
   return "unknown";
 }
@@ -249,6 +255,8 @@ v1::GenerateToolpathRequest MakeRequest(JobKind kind, uint64_t large_grid_nodes)
       r.set_stepover(1.0);
       break;
     }
+    case JobKind::kFile:  // the caller's request (LoadOptions::file_request)
+      break;
   }
   r.set_label(absl::StrCat("load-", JobKindName(kind)));
   return r;
@@ -280,8 +288,8 @@ LoadReport RunLoad(const LoadOptions& options) {
   Shared shared;
   const Clock::time_point start = Clock::now();
   const Clock::time_point stop_starting = start + options.duration;
-  const uint32_t total_weight =
-      options.weight_small + options.weight_islands + options.weight_large + options.weight_invalid;
+  const uint32_t total_weight = options.weight_small + options.weight_islands +
+                                options.weight_large + options.weight_invalid + options.weight_file;
   std::vector<std::thread> streams;
   for (uint32_t s = 0; s < options.streams; ++s) {
     streams.emplace_back([&, s] {
@@ -303,6 +311,8 @@ LoadReport RunLoad(const LoadOptions& options) {
           kind = JobKind::kIslands;
         } else if ((w -= options.weight_islands) < options.weight_large) {
           kind = JobKind::kLarge;
+        } else if ((w -= options.weight_large) < options.weight_file) {
+          kind = JobKind::kFile;
         } else {
           kind = JobKind::kInvalid;
         }

@@ -41,9 +41,10 @@ enum class JobKind {
              // of close to LoadOptions::large_grid_nodes nodes (the memory
              // bound's worst case when that is the server's limit)
   kInvalid,  // a bow-tie boundary: INVALID_ARGUMENT
+  kFile,     // LoadOptions::file_request (load_generator --request=FILE.json)
 };
 
-// JobKindName returns "small", "islands", "large" or "invalid".
+// JobKindName returns "small", "islands", "large", "invalid" or "file".
 const char* JobKindName(JobKind kind);
 
 // MakeRequest returns the request of a job kind, labelled "load-<kind>";
@@ -64,6 +65,9 @@ struct LoadOptions {
   uint32_t weight_islands = 3;
   uint32_t weight_large = 2;
   uint32_t weight_invalid = 0;
+  uint32_t weight_file = 0;
+  // file_request is the kFile job (its label is replaced by "load-file").
+  v1::GenerateToolpathRequest file_request;
   // large_grid_nodes: the kLarge job's grid size (at most).
   uint64_t large_grid_nodes = uint64_t{1} << 20;
   // cancel_fraction: share of calls the client cancels after their first

@@ -26,7 +26,9 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -34,6 +36,7 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
+#include "google/protobuf/util/json_util.h"
 #include "tests/load/load_client.h"
 #include "tests/load/pocketd_process.h"
 
@@ -62,6 +65,8 @@ struct Flags {
   uint32_t queue = 8;
   uint64_t max_grid_nodes = uint64_t{1} << 20;
   uint32_t weight_small = 5, weight_islands = 3, weight_large = 2, weight_invalid = 1;
+  uint32_t weight_file = 0;
+  std::string request;
   double cancel_fraction = 0.05;
   double bytes_per_node = kDefaultBytesPerNode;
   bool calibrate = false;
@@ -76,6 +81,9 @@ const char kUsage[] =
     "  --workers=W --queue=Q --max-grid-nodes=N   the spawned pocketd's flags (2, 8, 2^20);\n"
     "                        with --target, the server's, for the memory bound\n"
     "  --mix=small:5,islands:3,large:2,invalid:1  relative weights of the job kinds\n"
+    "                        (kinds not named keep these weights; file: --request)\n"
+    "  --request=FILE.json   the job of kind \"file\" (proto3 JSON, e.g.\n"
+    "                        examples/fig10_two_islands.json); sets file:1 unless --mix says\n"
     "  --cancel-fraction=F   share of calls cancelled after their first level (0.05)\n"
     "  --bytes-per-node=B    resident bytes a running job may cost per grid node (64)\n"
     "  --calibrate           measure bytes per grid node instead of a load run\n"
@@ -112,6 +120,8 @@ bool ParseFlags(int argc, char** argv, Flags* f) {
       ok = absl::SimpleAtod(value, &f->bytes_per_node) && f->bytes_per_node > 0;
     } else if (name == "--calibrate") {
       f->calibrate = true;
+    } else if (name == "--request") {
+      f->request = value;
     } else if (name == "--log") {
       f->log = value;
     } else if (name == "--mix") {
@@ -128,6 +138,8 @@ bool ParseFlags(int argc, char** argv, Flags* f) {
           f->weight_large = w;
         } else if (kv[0] == "invalid") {
           f->weight_invalid = w;
+        } else if (kv[0] == "file") {
+          f->weight_file = w;
         } else {
           ok = false;
         }
@@ -226,6 +238,21 @@ int main(int argc, char** argv) {
   options.weight_islands = f.weight_islands;
   options.weight_large = f.weight_large;
   options.weight_invalid = f.weight_invalid;
+  if (!f.request.empty()) {
+    std::ifstream in(f.request);
+    std::stringstream text;
+    text << in.rdbuf();
+    if (!in ||
+        !google::protobuf::util::JsonStringToMessage(text.str(), &options.file_request).ok()) {
+      std::fprintf(stderr, "load_generator: %s is not a request in the proto3 JSON mapping\n",
+                   f.request.c_str());
+      return 2;
+    }
+    options.weight_file = f.weight_file > 0 ? f.weight_file : 1;
+  } else if (f.weight_file > 0) {
+    std::fprintf(stderr, "load_generator: --mix=file:N needs --request\n");
+    return 2;
+  }
   options.cancel_fraction = f.cancel_fraction;
   options.large_grid_nodes = f.max_grid_nodes;
 
