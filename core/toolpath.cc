@@ -5,13 +5,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <exception>
 #include <limits>
 #include <memory>
-#include <optional>
 #include <span>
-#include <system_error>
-#include <thread>
 #include <utility>
 
 #include "absl/status/status.h"
@@ -25,11 +21,6 @@ namespace pocketing {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-// From this many nodes up, GenerateToolpath sets the march up on a second
-// thread (starting one costs about as much as faulting in a few hundred
-// kilobytes; this is 3.4 MB of node arrays).
-constexpr uint64_t kNodesForSetUpThread = uint64_t{1} << 18;
 
 double SecondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
@@ -310,42 +301,9 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
   summary.grid = grid;
 
   const Clock::time_point init_start = Clock::now();
-  // Setting the march up is mostly the kernel faulting fresh pages in (the
-  // node arrays, and the contour tracer's cell marks, one bit per cell):
-  // measured ~10 ms of CPU on Fig. 10 at h = 0.25 (4e6 nodes), ~0.04 s wall
-  // under load. None of it needs the initial band, so it runs on a second
-  // thread while this one computes the band, and the first level streams
-  // that much sooner. The join orders every write of the set-up before the
-  // seeding reads (no shared state is touched by both threads meanwhile:
-  // boundary, grid and options are only read).
-  std::optional<FastMarcher> marcher_slot;
-  std::vector<uint64_t> cell_marks;  // per-level scratch of TraceContoursNear
-  std::exception_ptr set_up_error;
-  auto set_up = [&] {
-    try {
-      marcher_slot.emplace(grid, options.scheme, boundary.features());
-      cell_marks.assign(((uint64_t{grid.width} + 1) * (uint64_t{grid.height} + 1) + 63) / 64, 0);
-    } catch (...) {
-      set_up_error = std::current_exception();  // rethrown here after the join
-    }
-  };
-  std::jthread set_up_thread;
-  if (grid.node_count() >= kNodesForSetUpThread) {
-    try {
-      set_up_thread = std::jthread(set_up);
-    } catch (const std::system_error&) {
-      // No thread to be had (only its construction throws): set up below.
-    }
-  }
   std::vector<InitialNode> initial =
       InitializeNearBoundary(boundary, grid, options.boundary_sample_ratio);
-  if (set_up_thread.joinable()) {
-    set_up_thread.join();
-  } else {
-    set_up();
-  }
-  if (set_up_error) std::rethrow_exception(set_up_error);
-  FastMarcher& marcher = *marcher_slot;
+  FastMarcher marcher(grid, options.scheme, boundary.features());
   // The positive seeds, for finding the cells of levels near the boundary.
   std::vector<uint32_t> positive_seeds;
   double largest_seed = 0.0;
@@ -384,6 +342,7 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
   const double window = 2.0 * grid.h;
   std::vector<uint32_t> alive_log, near_nodes;
   // Per-level scratch kept for the whole job (see TopologyScratch).
+  std::vector<uint64_t> cell_marks;
   TopologyScratch topology_scratch;
   std::vector<Contour> previous;
   OuterIndex previous_outers;
