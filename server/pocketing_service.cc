@@ -212,6 +212,20 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
     // exception and calls FinishPrepare).
     prepare_status_ = grpc::Status(grpc::StatusCode::INTERNAL, "validation ended without a result");
     if (StopRequested()) return;  // FinishPrepare ends the call
+    // gRPC calls a raw method without a payload when the call ended before
+    // its request had arrived (a short deadline on a large request, on a
+    // busy server): that is the client's deadline, not a bad request. A live
+    // call without a message (a client that half-closed sending nothing) is
+    // a bad request.
+    if (!request_bytes_.Valid()) {
+      if (ClientGoneReason() == StopReason::kDeadline) {
+        SetStop(StopReason::kDeadline);
+        return;
+      }
+      prepare_status_ = grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                                     "the call carried no GenerateToolpathRequest message");
+      return;
+    }
     v1::GenerateToolpathRequest request;
     const bool parsed = grpc::SerializationTraits<v1::GenerateToolpathRequest>::Deserialize(
                             &request_bytes_, &request)
@@ -237,6 +251,10 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
   // (validation thread, after Prepare; releases the validation's reference).
   void FinishPrepare() {
     StatCounters& stats = service_->stats_;
+    // gRPC tells us of a passed deadline by OnCancel, which may come after a
+    // quick validation: check it here too, so that no job is queued (or run)
+    // for a client that has already given up.
+    StopIfDeadlinePassed();
     if (StopRequested()) {  // the client left (or a drain ended) meanwhile
       job_.reset();
       const grpc::Status status = StoppedBeforeStart();
@@ -323,6 +341,7 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
     // drops the exception and calls Complete.
     run_status_ = grpc::Status(grpc::StatusCode::INTERNAL, "the job ended without a result");
     started_ = Clock::now();
+    StopIfDeadlinePassed();  // RunPreparedJob then runs nothing
     const double queue_seconds = SecondsBetween(submitted_, started_);
     spdlog::info(
         "job {} start label=\"{}\" peer={} grid={}x{} h={:.6g} nodes={} scheme={} "
@@ -388,6 +407,13 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
     return context_->deadline() <= std::chrono::system_clock::now() + std::chrono::milliseconds(250)
                ? StopReason::kDeadline
                : StopReason::kClientCancelled;
+  }
+
+  // StopIfDeadlinePassed stops the job when the call's deadline has passed
+  // (the deadline is fixed when the call arrives; reading it is safe from
+  // any thread).
+  void StopIfDeadlinePassed() {
+    if (context_->deadline() <= std::chrono::system_clock::now()) SetStop(StopReason::kDeadline);
   }
 
   grpc::Status Draining() const {

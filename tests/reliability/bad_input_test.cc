@@ -152,5 +152,26 @@ TEST(BadInputTest, EveryCaseGetsItsStatusAndTheServerStillAnswersAGoodJob) {
   EXPECT_TRUE(server->Drain(std::chrono::seconds(10)).finished_in_grace);
 }
 
+// A call that carries no request message at all (the client half-closes at
+// once) is INVALID_ARGUMENT saying so, and the server goes on serving.
+TEST(BadInputTest, CallWithoutARequestMessageIsInvalidArgument) {
+  ServerOptions options = testing::TestServerOptions(1, 1);
+  options.listen = "127.0.0.1:0";
+  std::unique_ptr<PocketingServer> server = testing::StartTestServer(options);
+  ASSERT_NE(server, nullptr);
+  const std::shared_ptr<grpc::Channel> channel = testing::Channel(server->address());
+  const StreamResult got = testing::StreamWithoutRequest(channel, std::chrono::seconds(30));
+  EXPECT_EQ(got.status.error_code(), grpc::StatusCode::INVALID_ARGUMENT)
+      << got.status.error_message();
+  EXPECT_NE(got.status.error_message().find("no GenerateToolpathRequest"), std::string::npos)
+      << got.status.error_message();
+  EXPECT_TRUE(got.events.empty());
+  EXPECT_EQ(server->service().stats().rejected_invalid, 1u);
+  auto stub = v1::PocketingService::NewStub(channel);
+  const StreamResult good =
+      testing::RunStream(*stub, testing::ValidBaseRequest(), std::chrono::seconds(60));
+  EXPECT_TRUE(good.status.ok()) << good.status.error_message();
+}
+
 }  // namespace
 }  // namespace pocketing::server

@@ -24,10 +24,11 @@ bool Step(grpc::CompletionQueue& cq, intptr_t tag) {
 
 void* Tag(intptr_t tag) { return reinterpret_cast<void*>(tag); }
 
-}  // namespace
-
-StreamResult RawStream(const std::shared_ptr<grpc::Channel>& channel,
-                       const std::string& request_bytes, std::chrono::milliseconds deadline_after) {
+// RunRawCall is RawStream; `request_bytes` nullptr sends no message at all
+// (the client half-closes right away).
+StreamResult RunRawCall(const std::shared_ptr<grpc::Channel>& channel,
+                        const std::string* request_bytes,
+                        std::chrono::milliseconds deadline_after) {
   StreamResult result;
   const Clock::time_point start = Clock::now();
   grpc::GenericStub stub(channel);
@@ -38,10 +39,13 @@ StreamResult RawStream(const std::shared_ptr<grpc::Channel>& channel,
       stub.PrepareCall(&context, kGenerateToolpathMethod, &cq);
   call->StartCall(Tag(1));
   bool alive = Step(cq, 1);
-  if (alive) {
-    grpc::Slice slice(request_bytes);
+  if (alive && request_bytes != nullptr) {
+    grpc::Slice slice(*request_bytes);
     grpc::ByteBuffer buffer(&slice, 1);
     call->WriteLast(buffer, grpc::WriteOptions(), Tag(2));
+    alive = Step(cq, 2);
+  } else if (alive) {
+    call->WritesDone(Tag(2));
     alive = Step(cq, 2);
   }
   // Reads fail once the stream has ended (or the write failed because the
@@ -79,6 +83,18 @@ StreamResult RawStream(const std::shared_ptr<grpc::Channel>& channel,
   }
   result.total_seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return result;
+}
+
+}  // namespace
+
+StreamResult RawStream(const std::shared_ptr<grpc::Channel>& channel,
+                       const std::string& request_bytes, std::chrono::milliseconds deadline_after) {
+  return RunRawCall(channel, &request_bytes, deadline_after);
+}
+
+StreamResult StreamWithoutRequest(const std::shared_ptr<grpc::Channel>& channel,
+                                  std::chrono::milliseconds deadline_after) {
+  return RunRawCall(channel, nullptr, deadline_after);
 }
 
 }  // namespace pocketing::server::testing

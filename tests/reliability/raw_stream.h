@@ -26,6 +26,11 @@ inline constexpr char kGenerateToolpathMethod[] = "/pocketing.v1.PocketingServic
 StreamResult RawStream(const std::shared_ptr<grpc::Channel>& channel,
                        const std::string& request_bytes, std::chrono::milliseconds deadline_after);
 
+// StreamWithoutRequest makes one GenerateToolpath call that sends no request
+// message at all (it half-closes at once) and reads the whole stream.
+StreamResult StreamWithoutRequest(const std::shared_ptr<grpc::Channel>& channel,
+                                  std::chrono::milliseconds deadline_after);
+
 }  // namespace pocketing::server::testing
 
 #endif  // POCKETING_TESTS_RELIABILITY_RAW_STREAM_H_
