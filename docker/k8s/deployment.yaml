@@ -1,9 +1,9 @@
 # pocketd Deployment: stateless replicas; each job runs on one replica, so
 # throughput grows with replicas (see README.md, "Deployment").
 #
-# Sizing (measured peak RSS, docker/measure-memory.sh): about 20 MiB per
-# process plus, per running job, 18 bytes per grid node (SCHEME_EXACT; 10 for
-# axis and multi_stencil). One pod here: 2 CPUs, 1 GiB.
+# Sizing (measured peak RSS, docker/measure-memory.sh): about 21 MiB per
+# process plus, per running job, 14 bytes per grid node (SCHEME_EXACT; 18 on
+# spline boundaries; 10 for axis and multi_stencil). One pod: 2 CPUs, 1 GiB.
 #   --workers=2                    one solver thread per CPU
 #   --queue=4                      2 x workers; beyond, RESOURCE_EXHAUSTED,
 #                                  which clients retry on another replica
