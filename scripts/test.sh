@@ -61,9 +61,8 @@ stage_took ASan+UBSan "$start"
 # tests/sanitizers/tsan.supp (which hides only races inside Debian's
 # uninstrumented gRPC, protobuf and abseil). Left out: three tests whose
 # assertions are wall-clock budgets for an uninstrumented solver (TSan slows
-# the march 5-15x), and the SIGTERM drain of a pocketd process, whose signal
-# TSan's deferred delivery does not hand to the main thread in time; all four
-# run in the normal and ASan builds.
+# the march 5-15x), and sigterm_load_test (a loaded pocketd's drain against
+# wall-clock bounds); all of them run in the normal and ASan builds.
 start=$SECONDS
 tsan="$root/build/tsan"
 echo "test.sh: TSan stage: $tsan"
@@ -73,7 +72,7 @@ ninja -C "$tsan" -j "$jobs" job_runner_test worker_pool_test pocketing_service_t
 TSAN_OPTIONS="suppressions=$root/tests/sanitizers/tsan.supp second_deadlock_stack=1" \
   ctest --test-dir "$tsan" --output-on-failure -j "$jobs" --timeout 600 \
     -L '^(server|reliability|sanitizer)$' \
-    -E 'DeadlinePassingDuringValidationRunsNothing|DeadlinePassingInTheQueueFreesTheSlot|DeadlinePassingWhileMarchingStopsTheWorkerSoon|PocketdProcessTest.ServesThenDrainsOnSigtermAndExitsZero|sigterm_load_test'
+    -E 'DeadlinePassingDuringValidationRunsNothing|DeadlinePassingInTheQueueFreesTheSlot|DeadlinePassingWhileMarchingStopsTheWorkerSoon|sigterm_load_test'
 stage_took TSan "$start"
 # ---- End of the TSan stage.
 

@@ -3,7 +3,7 @@
 // pocketd: serves pocketing.v1 until SIGTERM or SIGINT, then drains and exits
 // 0. See PocketdUsage() (`pocketd --help`) for the flags. Logs go to stderr.
 
-#include <fcntl.h>
+#include <pthread.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -19,18 +19,6 @@
 #include "spdlog/spdlog.h"
 
 namespace {
-
-// g_signal_pipe: OnStopSignal writes to [1], main reads [0].
-int g_signal_pipe[2] = {-1, -1};
-
-// OnStopSignal is the SIGTERM and SIGINT handler (async-signal-safe: one
-// write, errno preserved).
-void OnStopSignal(int signal_number) {
-  const int saved_errno = errno;
-  const unsigned char byte = static_cast<unsigned char>(signal_number);
-  [[maybe_unused]] const ssize_t n = write(g_signal_pipe[1], &byte, 1);
-  errno = saved_errno;
-}
 
 // WritePortFile writes `port` to `path` atomically (a temporary, then rename),
 // so a reader never sees a partial file.
@@ -66,19 +54,20 @@ int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::from_str(flags->log_level));
   spdlog::flush_on(spdlog::level::info);
 
-  // The stop signals are caught by a handler that writes the signal number to
-  // a pipe, which the main thread reads: it works whichever thread the kernel
-  // delivers the signal to (libraries may start threads before main).
-  if (pipe2(g_signal_pipe, O_CLOEXEC) != 0) {
-    spdlog::critical("cannot create the signal pipe");
+  // The stop signals are blocked in every thread (the threads gRPC and the
+  // pools start inherit the mask) and the main thread takes them with
+  // sigwait once it serves; one that arrives earlier stays pending until
+  // then. No handler runs, so nothing needs to be async-signal-safe, and
+  // TSan, which defers a handler until its thread leaves a blocking call,
+  // has none to defer.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  if (pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr) != 0) {
+    spdlog::critical("cannot block SIGTERM and SIGINT");
     return 1;
   }
-  struct sigaction action = {};
-  action.sa_handler = OnStopSignal;
-  sigemptyset(&action.sa_mask);
-  action.sa_flags = SA_RESTART;
-  sigaction(SIGTERM, &action, nullptr);
-  sigaction(SIGINT, &action, nullptr);
 
   absl::StatusOr<std::unique_ptr<PocketingServer>> server = PocketingServer::Start(flags->server);
   if (!server.ok()) {
@@ -97,12 +86,9 @@ int main(int argc, char** argv) {
     return 1;
   }
 
-  unsigned char signal_number = 0;
-  while (read(g_signal_pipe[0], &signal_number, 1) != 1) {
-    if (errno != EINTR) {
-      spdlog::critical("reading the signal pipe failed; draining now");
-      break;
-    }
+  int signal_number = 0;
+  if (sigwait(&stop_signals, &signal_number) != 0) {
+    spdlog::critical("waiting for SIGTERM or SIGINT failed; draining now");
   }
   spdlog::info("{}: draining (grace {:.3f}s): new jobs get UNAVAILABLE, health NOT_SERVING",
                signal_number == SIGTERM ? "SIGTERM" : "SIGINT", flags->grace.count() / 1000.0);
