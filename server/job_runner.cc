@@ -107,9 +107,7 @@ grpc::Status PrepareJob(const v1::GenerateToolpathRequest& request, const JobLim
     // Refuse an explicit resolution whose grid is too large before anything
     // is built: GridNodeCount only does arithmetic on the outer loop's box.
     if (options.grid_resolution > 0.0) {
-      Box bounds;
-      for (const Segment& s : pocket.boundary.segments) bounds.Extend(BoundingBox(s));
-      const double requested = GridNodeCount(bounds, options.grid_resolution);
+      const double requested = GridNodeCount(OuterBox(pocket), options.grid_resolution);
       if (requested > static_cast<double>(limits.max_grid_nodes)) {
         return GridTooLarge(requested, limits.max_grid_nodes, options.grid_resolution);
       }
@@ -126,13 +124,7 @@ grpc::Status PrepareJob(const v1::GenerateToolpathRequest& request, const JobLim
     }
     // A cap the solver never reaches (LevelCountBound), so that every job
     // ends even if rounding kept an offset from growing.
-    // (adapt_stepover may step by stepover / 8.)
-    const double step = request.has_machining() && request.machining().adapt_stepover()
-                            ? options.stepover / 8.0
-                            : options.stepover;
-    const double bound =
-        LevelCountBound(0.5 * std::min(boundary.bounds().width(), boundary.bounds().height()),
-                        options.tool_radius, step, grid.h);
+    const double bound = RequestLevelBound(request, boundary.bounds(), grid.h);
     if (bound < static_cast<double>(std::numeric_limits<uint32_t>::max()) &&
         (options.max_levels == 0 || options.max_levels > bound)) {
       options.max_levels = static_cast<uint32_t>(bound);

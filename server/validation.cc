@@ -200,6 +200,20 @@ double LevelCountBound(double max_distance, double tool_radius, double stepover,
   return std::floor(reach / stepover) + 2.0;
 }
 
+double RequestLevelBound(const v1::GenerateToolpathRequest& request, const Box& outer, double h) {
+  const double step = request.has_machining() && request.machining().adapt_stepover()
+                          ? request.stepover() / 8.0
+                          : request.stepover();
+  return LevelCountBound(0.5 * std::min(outer.width(), outer.height()), request.tool_radius(), step,
+                         h);
+}
+
+Box OuterBox(const Pocket& pocket) {
+  Box box;
+  for (const Segment& s : pocket.boundary.segments) box.Extend(BoundingBox(s));
+  return box;
+}
+
 uint64_t CountSegmentPieces(const v1::Pocket& pocket) {
   uint64_t pieces = LoopPieces(pocket.boundary());
   for (const v1::Loop& island : pocket.islands()) pieces += LoopPieces(island);
@@ -331,17 +345,10 @@ std::vector<FieldViolation> ValidateRequest(const v1::GenerateToolpathRequest& r
         add(PocketDefectPath(defect), defect.message);
       }
       if (violations.empty() && scalars.empty()) {
-        // The level count, now that the pocket is known to be sound.
-        Box bounds;
-        for (const Segment& s : converted.boundary.segments) bounds.Extend(BoundingBox(s));
-        // (Without the grid term: a coarse grid_resolution should not make
-        // a sound stepover look absurd; PrepareJob adds it for its cap.)
-        // adapt_stepover may step by as little as stepover / 8.
-        const double step = request.has_machining() && request.machining().adapt_stepover()
-                                ? stepover / 8.0
-                                : stepover;
-        const double levels =
-            LevelCountBound(0.5 * std::min(bounds.width(), bounds.height()), radius, step, 0.0);
+        // The level count, now that the pocket is known to be sound
+        // (without the grid term: a coarse grid_resolution should not make
+        // a sound stepover look absurd; PrepareJob adds it for its cap).
+        const double levels = RequestLevelBound(request, OuterBox(converted), 0.0);
         const uint32_t cap = request.max_levels();
         if (levels > limits.max_levels && (cap == 0 || cap > limits.max_levels)) {
           add("stepover",

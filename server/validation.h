@@ -85,6 +85,15 @@ struct RequestLimits {
 // and at least 1.
 double LevelCountBound(double max_distance, double tool_radius, double stepover, double h);
 
+// RequestLevelBound is LevelCountBound for `request` on a pocket whose outer
+// loop's box is `outer`, on a grid of spacing `h`: the distance is bounded by
+// half the box's smaller side, and the step is the stepover, or stepover / 8
+// (its smallest step) with machining.adapt_stepover.
+double RequestLevelBound(const v1::GenerateToolpathRequest& request, const Box& outer, double h);
+
+// OuterBox returns the bounding box of a pocket's outer loop.
+Box OuterBox(const Pocket& pocket);
+
 // CountSegmentPieces returns the size of a pocket as the segment limit counts
 // it: a line, an arc or a cubic is one piece, a polyline one per piece
 // (points - 1), a NURBS curve one per possible knot span (control points -
