@@ -132,11 +132,11 @@ TEST_F(ServiceTest, StreamsAcceptedEveryLevelSummaryEqualToCore) {
   EXPECT_EQ(Stats().completed, 1u);
 }
 
-TEST_F(ServiceTest, EmbeddedRunJobGivesTheSameEventsAsTheServer) {
-  Start(testing::TestServerOptions(1, 1));
-  v1::GenerateToolpathRequest request = RectangleRequest(30, 20, 1.0, 1.0, 0.0, v1::SCHEME_EXACT);
-  *request.mutable_pocket()->add_islands() = CircleProto(15, 10, 3);
-  const StreamResult remote = testing::RunStream(*stub_, request);
+// ExpectEmbeddedEqualsRemote runs `request` through RunJob in this process,
+// as the client's embedded mode does, and checks that it gives `remote`'s
+// events exactly, summaries up to their timings.
+void ExpectEmbeddedEqualsRemote(const v1::GenerateToolpathRequest& request,
+                                const StreamResult& remote) {
   ASSERT_TRUE(remote.status.ok()) << remote.status.error_message();
   std::vector<v1::GenerateToolpathResponse> embedded;
   JobLimits limits;
@@ -159,8 +159,19 @@ TEST_F(ServiceTest, EmbeddedRunJobGivesTheSameEventsAsTheServer) {
     s->clear_march_seconds();
     s->clear_contour_seconds();
     s->clear_total_seconds();
+    if (s->has_machining()) {
+      s->mutable_machining()->clear_coverage_seconds();
+      s->mutable_machining()->clear_plan_seconds();
+    }
   }
   EXPECT_EQ(a.SerializeAsString(), b.SerializeAsString());
+}
+
+TEST_F(ServiceTest, EmbeddedRunJobGivesTheSameEventsAsTheServer) {
+  Start(testing::TestServerOptions(1, 1));
+  v1::GenerateToolpathRequest request = RectangleRequest(30, 20, 1.0, 1.0, 0.0, v1::SCHEME_EXACT);
+  *request.mutable_pocket()->add_islands() = CircleProto(15, 10, 3);
+  ExpectEmbeddedEqualsRemote(request, testing::RunStream(*stub_, request));
 }
 
 TEST_F(ServiceTest, GetServerInfoStatesTheLimits) {
@@ -955,31 +966,7 @@ TEST_F(ServiceTest, MachiningEmbeddedRunJobGivesTheSameEventsAsTheServer) {
   request.mutable_machining()->set_clear_residuals(true);
   const StreamResult remote = testing::RunStream(*stub_, request);
   ExpectWholePlan(remote);
-  std::vector<v1::GenerateToolpathResponse> embedded;
-  JobLimits limits;
-  limits.max_grid_nodes = testing::TestServerOptions(1, 1).limits.max_grid_nodes;
-  const grpc::Status status = RunJob(request, limits, remote.events.front().accepted().job_id(),
-                                     [&embedded](v1::GenerateToolpathResponse&& e) {
-                                       embedded.push_back(std::move(e));
-                                       return true;
-                                     });
-  ASSERT_TRUE(status.ok()) << status.error_message();
-  ASSERT_EQ(embedded.size(), remote.events.size());
-  for (size_t i = 0; i + 1 < embedded.size(); ++i) {
-    EXPECT_EQ(embedded[i].SerializeAsString(), remote.events[i].SerializeAsString()) << i;
-  }
-  // Summaries differ only in timings.
-  v1::JobSummary a = embedded.back().summary(), b = remote.events.back().summary();
-  for (v1::JobSummary* s : {&a, &b}) {
-    s->clear_queue_seconds();
-    s->clear_initialize_seconds();
-    s->clear_march_seconds();
-    s->clear_contour_seconds();
-    s->clear_total_seconds();
-    s->mutable_machining()->clear_coverage_seconds();
-    s->mutable_machining()->clear_plan_seconds();
-  }
-  EXPECT_EQ(a.SerializeAsString(), b.SerializeAsString());
+  ExpectEmbeddedEqualsRemote(request, remote);
 }
 
 }  // namespace
