@@ -37,7 +37,7 @@ if [[ -z "${bin}" ]]; then
   cmake -S "${root}" -B "${build}" -G Ninja -DCMAKE_BUILD_TYPE=Release \
     -DPOCKETING_BUILD_TESTS=OFF > "${build}.configure.log" 2>&1 ||
     { cat "${build}.configure.log" >&2; exit 1; }
-  ninja -C "${build}" speed_bench clipper_bench fmm_bench accuracy_bench
+  ninja -C "${build}" speed_bench clipper_bench fmm_bench accuracy_bench pocketd pocket
   bin="${build}/bench"
 fi
 if [[ -z "${out}" ]]; then

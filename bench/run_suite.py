@@ -12,7 +12,10 @@ the programs and calls this). Measures, medians of --repeats runs:
            peak memory reset between repeats);
   clipper  clipper_bench, repeated (and direct) offsetting on Fig. 10 and the
            many-islands pocket;
-  errors   accuracy_bench (vertex errors per scheme and h on three pockets).
+  errors   accuracy_bench (vertex errors per scheme and h on three pockets);
+  pocketd  pocketd_first_level.py: time to the first streamed level through a
+           real pocketd (built next to the bench programs), --repeats jobs on
+           a running server after a fresh server's first.
 
 Writes every row (raw runs and medians) to <out>/suite.json, the figures the
 README cites to <out>/summary.json, the plots <out>/time_vs_nodes.png and
@@ -173,6 +176,25 @@ class Suite:
                     f"{c['contours']} loops, {c['vertices']} vertices, max error "
                     f"{c['max_error']:.3g}; ours/clipper time {o['total_seconds'] / c['seconds']:.3f}")
 
+        log("== time to the first streamed level through pocketd (Fig. 10, exact)")
+        self.pocketd_first_level = None
+        pocketd = os.path.join(self.bin, "..", "server", "pocketd")
+        pocket = os.path.join(self.bin, "..", "client", "pocket")
+        if os.path.exists(pocketd) and os.path.exists(pocket):
+            cmd = ["/usr/bin/python3", os.path.join(HERE, "pocketd_first_level.py"),
+                   "--pocketd", pocketd, "--pocket", pocket,
+                   "--h", repr(FIG10_TARGET_H if not a.smoke else hs[0]),
+                   "--repeats", str(a.repeats + 1)]
+            p = run_json(cmd)[0]
+            p["row"] = "pocketd_first_level"
+            self.rows.append(p)
+            self.pocketd_first_level = p
+            log(f"  warm: first level {p['warm']['first_level']:.4f} s of "
+                f"{p['warm']['job']:.4f} s ({100 * p['warm']['share']:.1f}%); cold "
+                f"{100 * p['cold']['share']:.1f}%")
+        else:
+            log(f"  skipped: {pocketd} or {pocket} not built")
+
         log("== accuracy_bench (vertex error per scheme and h)")
         cmd = [os.path.join(self.bin, "accuracy_bench"), "--repeats", "1"]
         if a.smoke:
@@ -268,10 +290,20 @@ class Suite:
 
         o = self.med[("ours", "fig10", "exact", h)]
         share = o["first_level_seconds"] / o["total_seconds"]
-        add("time to first level <= 20% of the job, Fig. 10 h = 0.25 (in-process LevelSink; "
-            "pocketd adds a constant)", share <= 0.2,
-            f"first level after {o['first_level_seconds']:.4f} s of {o['total_seconds']:.4f} s: "
-            f"{100 * share:.1f}%")
+        in_process = (f"in-process LevelSink {o['first_level_seconds']:.4f} s of "
+                      f"{o['total_seconds']:.4f} s = {100 * share:.1f}%")
+        p = self.pocketd_first_level
+        if p is None:
+            add(f"time to first level <= 20% of the job through pocketd, Fig. 10 h = {h:g}",
+                False, f"pocketd or pocket not found next to {self.bin}; {in_process}")
+        else:
+            w, c = p["warm"], p["cold"]
+            add(f"time to first level <= 20% of the job through pocketd, Fig. 10 h = {h:g} "
+                f"(median of {p['repeats'] - 1} jobs on a running server)",
+                w["share"] <= 0.2,
+                f"first level {w['first_level']:.4f} s of {w['job']:.4f} s = "
+                f"{100 * w['share']:.1f}%; a fresh server's first job {100 * c['share']:.1f}%; "
+                f"{in_process}")
 
         if not a.smoke:
             lo, hi = 1e5, 1.6e7

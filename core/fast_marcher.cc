@@ -114,6 +114,22 @@ void FastMarcher::Seed(uint32_t node, double value, uint32_t feature, double t) 
   }
 }
 
+FastMarcher::BandWriter FastMarcher::band_writer() {
+  BandWriter writer;
+  writer.value_ = value_.data();
+  writer.state_ = state_.data();
+  writer.feature_ = feature_.data();
+  writer.param_ = keep_params_ ? feature_t_.data() : nullptr;
+  return writer;
+}
+
+void FastMarcher::AddBandSeeds(std::span<const uint32_t> expand, std::span<const uint32_t> negative,
+                               double largest) {
+  seeds_.insert(seeds_.end(), expand.begin(), expand.end());
+  negative_seeds_.insert(negative_seeds_.end(), negative.begin(), negative.end());
+  max_value_ = std::max(max_value_, largest);
+}
+
 void FastMarcher::Start() {
   started_ = true;
   for (uint32_t node : seeds_) {

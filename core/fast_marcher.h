@@ -88,6 +88,43 @@ class FastMarcher {
   // node twice keeps the smaller |value|. Call before the first MarchUntil.
   void Seed(uint32_t node, double value, uint32_t feature = kNoFeature, double t = 0.0);
 
+  // BandWriter seeds nodes in place, for initialization's wide exact band
+  // (SeedExactBand, initialization.h), which is filled row by row from
+  // several threads at once: writers on different threads must write
+  // different nodes. A node written is Alive with phi = value and carries
+  // `feature` (and `t`, kept as float where feature_params() are kept). The
+  // marcher only learns which written nodes to expand from AddBandSeeds.
+  class BandWriter {
+   public:
+    // reached reports whether the node is already seeded (or not Far).
+    bool reached(uint32_t node) const { return state_[node] != kFar; }
+    void Put(uint32_t node, double value, uint32_t feature, double t) const {
+      value_[node] = value;
+      state_[node] = kAlive;
+      feature_[node] = feature;
+      if (param_ != nullptr) param_[node] = static_cast<float>(t);
+    }
+
+   private:
+    friend class FastMarcher;
+    double* value_ = nullptr;
+    uint8_t* state_ = nullptr;
+    uint32_t* feature_ = nullptr;
+    float* param_ = nullptr;
+  };
+
+  // band_writer returns a BandWriter for this marcher. kExact only; use it
+  // before the first MarchUntil.
+  BandWriter band_writer();
+
+  // AddBandSeeds finishes seeding through BandWriter: `expand` are the
+  // positive written nodes that may have a neighbour outside the band (they
+  // are expanded when the march starts, in this order), `negative` the
+  // written nodes with phi < 0 (MarkOutside floods from them) and `largest`
+  // the largest value written.
+  void AddBandSeeds(std::span<const uint32_t> expand, std::span<const uint32_t> negative,
+                    double largest);
+
   // MarchUntil makes Alive every node whose phi is <= limit (or all nodes
   // when limit is +inf). `stop` is polled every few thousand nodes; returns
   // false when it asked to stop, true otherwise.

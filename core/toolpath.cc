@@ -300,30 +300,6 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
   ToolpathSummary summary;
   summary.grid = grid;
 
-  const Clock::time_point init_start = Clock::now();
-  std::vector<InitialNode> initial =
-      InitializeNearBoundary(boundary, grid, options.boundary_sample_ratio);
-  FastMarcher marcher(grid, options.scheme, boundary.features());
-  // The positive seeds, for finding the cells of levels near the boundary.
-  std::vector<uint32_t> positive_seeds;
-  double largest_seed = 0.0;
-  for (const InitialNode& n : initial) {
-    marcher.Seed(n.node, n.value, n.feature, n.t);
-    if (n.value > 0.0) {
-      positive_seeds.push_back(n.node);
-      largest_seed = std::max(largest_seed, n.value);
-    }
-  }
-  summary.initialized_nodes = initial.size();
-  initial = {};
-  summary.initialize_seconds = SecondsSince(init_start);
-
-  std::unique_ptr<OffsetProjector> projector;
-  if (options.scheme == Scheme::kExact) {
-    projector = std::make_unique<OffsetProjector>(boundary, grid.h, options.tolerance);
-  }
-  ProjectionStats projection_stats;
-
   // Level L is final once every node within one diagonal of a node <= L is
   // Alive: marching to L + sqrt(2)·h (with 5% to spare) guarantees it, since
   // neighbouring values differ by at most sqrt(2)·h.
@@ -340,6 +316,45 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
   // is below every level): when a border node is at or above L the whole
   // grid is traced.
   const double window = 2.0 * grid.h;
+
+  const Clock::time_point init_start = Clock::now();
+  FastMarcher marcher(grid, options.scheme, boundary.features());
+  // The positive seeds that may be near a level (phi >= R - window), for
+  // finding the cells of levels near the boundary.
+  std::vector<uint32_t> positive_seeds;
+  double largest_seed = 0.0;
+  // kExact seeds a band as wide as the first level needs (SeedExactBand), so
+  // that level is final before the march starts; the paper's narrow band
+  // otherwise, and for the grid schemes, whose accuracy is the paper's.
+  ExactBand band;
+  if (options.scheme == Scheme::kExact) {
+    band = SeedExactBand(boundary, options.tool_radius + margin + grid.h,
+                         options.tool_radius - window, marcher);
+  }
+  if (band.seeded) {
+    positive_seeds = std::move(band.near);
+    largest_seed = band.largest;
+    summary.initialized_nodes = band.nodes;
+  } else {
+    std::vector<InitialNode> initial =
+        InitializeNearBoundary(boundary, grid, options.boundary_sample_ratio);
+    for (const InitialNode& n : initial) {
+      marcher.Seed(n.node, n.value, n.feature, n.t);
+      if (n.value > 0.0) {
+        positive_seeds.push_back(n.node);
+        largest_seed = std::max(largest_seed, n.value);
+      }
+    }
+    summary.initialized_nodes = initial.size();
+  }
+  summary.initialize_seconds = SecondsSince(init_start);
+
+  std::unique_ptr<OffsetProjector> projector;
+  if (options.scheme == Scheme::kExact) {
+    projector = std::make_unique<OffsetProjector>(boundary, grid.h, options.tolerance);
+  }
+  ProjectionStats projection_stats;
+
   std::vector<uint32_t> alive_log, near_nodes;
   // Per-level scratch kept for the whole job (see TopologyScratch).
   std::vector<uint64_t> cell_marks;

@@ -6,9 +6,11 @@
 
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <set>
 #include <vector>
 
+#include "core/fast_marcher.h"
 #include "tests/testing/fixtures.h"
 
 namespace pocketing {
@@ -123,6 +125,142 @@ TEST(InitializationTest, ContainsThePapersFourCorners) {
         EXPECT_TRUE(init.count(n)) << n;
       }
     }
+  }
+}
+
+// SeedExactBand: every region node within the width, and every outside node
+// within 1.5h, is seeded with its exact signed distance (the fixtures'
+// closed forms) and the feature whose closest point gives it; nothing else
+// is seeded; `near` is exactly the positive seeds at or above keep_from, in
+// increasing node order.
+TEST(ExactBandTest, SeedsExactlyTheNodesWithinTheWidth) {
+  constexpr double kTol = 1e-9;  // pocket unit; the fixtures are closed forms
+  for (const Case& c : Cases()) {
+    for (double h : {1.0, 0.37}) {
+      for (double width : {2.0 * h, 7.3}) {
+        const Boundary b = Boundary::Build(c.pocket, 1e-3);
+        const Grid g = GridFor(b.bounds(), h);
+        FastMarcher marcher(g, Scheme::kExact, b.features());
+        const double keep_from = width - 2.0 * h;
+        const ExactBand band = SeedExactBand(b, width, keep_from, marcher);
+        ASSERT_TRUE(band.seeded) << c.name;
+        const auto values = marcher.values();
+        std::vector<uint32_t> near;
+        uint64_t seeded = 0;
+        double largest = 0.0;
+        int inside_checked = 0;
+        for (uint32_t n = 0; n < g.node_count(); ++n) {
+          const Vec2 q = g.PositionOf(n);
+          const double exact = c.exact(q);
+          const bool must =
+              (exact > 0.0 && exact <= width - kTol) || (exact < 0.0 && -exact <= 1.5 * h - kTol);
+          const bool must_not = exact > width + kTol || -exact > 1.5 * h + kTol;
+          if (must) {
+            ASSERT_TRUE(marcher.reached(n)) << c.name << " h=" << h << " at " << q.x << "," << q.y;
+            if (exact > 0.0) ++inside_checked;
+          }
+          if (must_not) {
+            ASSERT_FALSE(marcher.reached(n)) << c.name << " h=" << h << " at " << q.x << "," << q.y;
+          }
+          if (!marcher.reached(n)) continue;
+          ++seeded;
+          ASSERT_NEAR(values[n], exact, kTol) << c.name << " at " << q.x << "," << q.y;
+          const Feature& f = b.features()[marcher.features()[n]];
+          ASSERT_NEAR(ClosestPoint(f, q).distance, std::abs(exact), kTol) << c.name;
+          if (values[n] > 0.0) largest = std::max(largest, values[n]);
+          if (values[n] > 0.0 && values[n] >= keep_from) near.push_back(n);
+        }
+        EXPECT_GT(inside_checked, 0) << c.name;
+        EXPECT_EQ(band.nodes, seeded) << c.name;
+        EXPECT_EQ(band.largest, largest) << c.name;
+        EXPECT_EQ(band.near, near) << c.name << " h=" << h;
+      }
+    }
+  }
+}
+
+// A march that starts from the band ends no farther from the exact distance
+// anywhere than one that starts from the paper's narrow band.
+TEST(ExactBandTest, MarchFromTheBandIsNoWorseThanFromTheNarrowBand) {
+  for (const Case& c : Cases()) {
+    const Boundary b = Boundary::Build(c.pocket, 1e-3);
+    const Grid g = GridFor(b.bounds(), 0.5);
+    FastMarcher wide(g, Scheme::kExact, b.features());
+    ASSERT_TRUE(SeedExactBand(b, 6.0, 4.0, wide).seeded);
+    FastMarcher narrow(g, Scheme::kExact, b.features());
+    for (const InitialNode& n : InitializeNearBoundary(b, g, 1.0)) {
+      narrow.Seed(n.node, n.value, n.feature, n.t);
+    }
+    ASSERT_TRUE(wide.MarchUntil(std::numeric_limits<double>::infinity()));
+    ASSERT_TRUE(narrow.MarchUntil(std::numeric_limits<double>::infinity()));
+    double wide_error = 0.0, narrow_error = 0.0;
+    int region = 0;
+    for (uint32_t n = 0; n < g.node_count(); ++n) {
+      const double exact = c.exact(g.PositionOf(n));
+      if (exact <= 0.0) continue;
+      ++region;
+      ASSERT_GT(wide.values()[n], 0.0) << c.name << ": a region node the march did not reach";
+      wide_error = std::max(wide_error, std::abs(wide.values()[n] - exact));
+      narrow_error = std::max(narrow_error, std::abs(narrow.values()[n] - exact));
+    }
+    EXPECT_GT(region, 100);
+    EXPECT_LE(wide_error, narrow_error + 1e-9) << c.name;
+    EXPECT_EQ(wide.max_value(), narrow.max_value()) << c.name;
+  }
+}
+
+// Where the band cannot promise exact distances cheaply it writes nothing,
+// and the caller seeds the narrow band instead.
+TEST(ExactBandTest, FallsBackWithoutWritingAnything) {
+  struct Refusal {
+    const char* name;
+    Pocket pocket;
+    double width;
+  };
+  std::vector<Refusal> refusals;
+  {
+    // A Bézier span: its closest point is iterative.
+    Pocket p;
+    p.boundary.segments = {Line{{0, 0}, {20, 0}}, Line{{20, 0}, {20, 20}},
+                           CubicBezier{{20, 20}, {14, 26}, {6, 14}, {0, 20}},
+                           Line{{0, 20}, {0, 0}}};
+    refusals.push_back({"bezier", p, 4.0});
+  }
+  {
+    // 4000 short walls, each reaching 40 units: the reaches overlap so much
+    // that measuring them would cost more than a pass over the grid.
+    Pocket p;
+    constexpr int kSides = 4000;
+    constexpr double kTwoPi = 6.283185307179586;
+    for (int k = 0; k < kSides; ++k) {
+      const double a0 = kTwoPi * k / kSides, a1 = kTwoPi * (k + 1) / kSides;
+      p.boundary.segments.push_back(
+          Line{{30 * std::cos(a0), 30 * std::sin(a0)}, {30 * std::cos(a1), 30 * std::sin(a1)}});
+    }
+    refusals.push_back({"overlap", p, 40.0});
+  }
+  {
+    Pocket p;
+    p.boundary = RectangleLoop(0, 0, 10, 10);
+    refusals.push_back({"narrower_than_2h", p, 1.5});
+  }
+  for (const Refusal& r : refusals) {
+    const Boundary b = Boundary::Build(r.pocket, 1e-3);
+    const Grid g = GridFor(b.bounds(), 1.0);
+    FastMarcher marcher(g, Scheme::kExact, b.features());
+    const ExactBand band = SeedExactBand(b, r.width, 0.0, marcher);
+    EXPECT_FALSE(band.seeded) << r.name;
+    EXPECT_EQ(band.nodes, 0u) << r.name;
+    for (uint32_t n = 0; n < g.node_count(); ++n) {
+      ASSERT_FALSE(marcher.reached(n)) << r.name;
+    }
+  }
+  {
+    // Grid schemes keep the paper's initialization.
+    const Boundary b = Boundary::Build(Cases()[0].pocket, 1e-3);
+    const Grid g = GridFor(b.bounds(), 1.0);
+    FastMarcher marcher(g, Scheme::kMultiStencil, b.features());
+    EXPECT_FALSE(SeedExactBand(b, 5.0, 0.0, marcher).seeded);
   }
 }
 
