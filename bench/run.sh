@@ -6,7 +6,8 @@
 # bench/run_suite.py: our solver against scikit-fmm (+ scikit-image
 # find_contours) and Clipper, medians of 5, ratios, every target of the issue
 # as MET / NOT MET, a JSON file of all rows and two plots in bench/results/.
-# About 9 minutes on a 2-core machine (540 s measured at load average ~6).
+# Every timed run is pinned to CPU 0 (see run_suite.py --cpu), ours and the
+# peers alike. About 9 minutes on a 2-core machine (540 s measured at load average ~6).
 #
 # Usage: bench/run.sh [--smoke] [--build-dir DIR] [--bin-dir DIR] [--out DIR]
 #   --smoke      every program once on its smallest problem (seconds); results

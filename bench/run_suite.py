@@ -31,6 +31,7 @@ import json
 import math
 import os
 import platform
+import shutil
 import statistics
 import subprocess
 import sys
@@ -85,6 +86,14 @@ class Suite:
     def __init__(self, args):
         self.a = args
         self.bin = args.bin_dir
+        # Every timed child runs on the same CPU, ours and the peers alike:
+        # the vCPUs of a virtual machine need not be equally fast (on the
+        # project's 2-core VM one runs the same march ~40% slower than the
+        # other), and a process lands on either at random. Pinned, our
+        # helper threads share that CPU too, so our times are one core's.
+        self.pin = []
+        if args.cpu >= 0 and shutil.which("taskset"):
+            self.pin = ["taskset", "-c", str(args.cpu)]
         self.rows = []  # every raw and median row
         self.med = {}  # key -> median row
 
@@ -93,11 +102,11 @@ class Suite:
         if ("ours", case, scheme, size) in self.med:
             return self.med[("ours", case, scheme, size)]
         if case == "point_source":
-            cmd = [os.path.join(self.bin, "speed_bench"), "--case", case, "--scheme", scheme,
-                   "--side", str(size)]
+            cmd = self.pin + [os.path.join(self.bin, "speed_bench"), "--case", case, "--scheme",
+                              scheme, "--side", str(size)]
         else:
-            cmd = [os.path.join(self.bin, "speed_bench"), "--case", case, "--scheme", scheme,
-                   "--h", repr(size)]
+            cmd = self.pin + [os.path.join(self.bin, "speed_bench"), "--case", case, "--scheme",
+                              scheme, "--h", repr(size)]
         runs = []
         for _ in range(self.a.repeats):
             runs.extend(run_json(cmd))
@@ -112,7 +121,7 @@ class Suite:
 
     # --- scikit-fmm -------------------------------------------------------
     def skfmm(self, case, size):
-        cmd = ["/usr/bin/python3", os.path.join(HERE, "skfmm_bench.py"), "--case", case,
+        cmd = self.pin + ["/usr/bin/python3", os.path.join(HERE, "skfmm_bench.py"), "--case", case,
                "--repeats", str(self.a.repeats), "--orders", "1,2"]
         cmd += ["--side", str(size)] if case == "point_source" else ["--h", repr(size)]
         # Large arrays straight from mmap and back, so that the peak memory
@@ -133,7 +142,7 @@ class Suite:
 
     # --- Clipper ----------------------------------------------------------
     def clipper(self, case, mode):
-        cmd = [os.path.join(self.bin, "clipper_bench"), "--case", case, "--mode", mode]
+        cmd = self.pin + [os.path.join(self.bin, "clipper_bench"), "--case", case, "--mode", mode]
         runs = []
         for _ in range(self.a.repeats):
             runs.extend(run_json(cmd))
@@ -331,6 +340,7 @@ class Suite:
         a = self.a
         os.makedirs(a.out, exist_ok=True)
         meta = {"machine": machine(), "repeats": a.repeats, "smoke": a.smoke,
+                "pinned_cpu": a.cpu if self.pin else None,
                 "seconds": elapsed, "command": "bench/run.sh" + (" --smoke" if a.smoke else "")}
         with open(os.path.join(a.out, "suite.json"), "w") as f:
             json.dump({"meta": meta, "targets": targets, "rows": self.rows}, f, indent=1)
@@ -442,6 +452,8 @@ def main():
     p.add_argument("--out", required=True, help="directory for suite.json, summary.json, plots")
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--smoke", action="store_true")
+    p.add_argument("--cpu", type=int, default=0,
+                   help="CPU every timed run is pinned to (taskset); -1: not pinned")
     a = p.parse_args()
     if a.smoke:
         a.repeats = 1

@@ -14,6 +14,11 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
+// The march prefetches the neighbours of the queue entry this many places
+// ahead of the one it expands (on a large grid the rows above and below a
+// node are rarely in cache, and the march waits on them otherwise).
+constexpr size_t kPrefetchAhead = 8;
+
 // How many nodes are made Alive between two polls of StopRequested.
 constexpr uint64_t kStopPollInterval = 4096;
 
@@ -123,10 +128,18 @@ FastMarcher::BandWriter FastMarcher::band_writer() {
   return writer;
 }
 
-void FastMarcher::AddBandSeeds(std::span<const uint32_t> expand, std::span<const uint32_t> negative,
+void FastMarcher::AddBandSeeds(std::vector<uint32_t> expand, std::vector<uint32_t> negative,
                                double largest) {
-  seeds_.insert(seeds_.end(), expand.begin(), expand.end());
-  negative_seeds_.insert(negative_seeds_.end(), negative.begin(), negative.end());
+  if (seeds_.empty()) {
+    seeds_ = std::move(expand);
+  } else {
+    seeds_.insert(seeds_.end(), expand.begin(), expand.end());
+  }
+  if (negative_seeds_.empty()) {
+    negative_seeds_ = std::move(negative);
+  } else {
+    negative_seeds_.insert(negative_seeds_.end(), negative.begin(), negative.end());
+  }
   max_value_ = std::max(max_value_, largest);
 }
 
@@ -186,6 +199,7 @@ bool FastMarcher::MarchUntil(double limit, const StopRequested& stop) {
   bool stopped = false;
   uint32_t node;
   while (queue_.Next(limit, value_.data(), &node)) {
+    if (const uint32_t* ahead = queue_.Ahead(kPrefetchAhead)) Prefetch(*ahead);
     // The second entry of a node pushed twice comes out after it is Alive.
     if (state_[node] != kTrial) continue;
     const double value = value_[node];
@@ -237,6 +251,25 @@ double FastMarcher::DiagonalSolution(uint32_t node, uint32_t i, uint32_t j) cons
   const double se_nw = std::min(has_e && has_s ? AliveValue(node - w + 1) : kInf,
                                 has_w && has_n ? AliveValue(node + w - 1) : kInf);
   return SolveTwoSided(sw_ne, se_nw, std::sqrt(2.0) * grid_.h);
+}
+
+void FastMarcher::Prefetch(uint32_t node) const {
+  // The rows above and below: each holds three of the eight neighbours (a
+  // cache line holds 8 values, 64 states, 16 features), the node's own row
+  // is usually warm from the entries before it. Prefetches never fault, so
+  // an index off the grid is harmless; it is clamped only to stay within
+  // the arrays' mappings.
+  const uint64_t w = grid_.width;
+  const uint64_t below = node >= w ? node - w : node;
+  const uint64_t above = node + w < value_.size() ? node + w : node;
+  __builtin_prefetch(&state_[below]);
+  __builtin_prefetch(&state_[above]);
+  __builtin_prefetch(&value_[below]);
+  __builtin_prefetch(&value_[above]);
+  if (!feature_.empty()) {
+    __builtin_prefetch(&feature_[below]);
+    __builtin_prefetch(&feature_[above]);
+  }
 }
 
 void FastMarcher::Expand(uint32_t node) {

@@ -122,8 +122,7 @@ class FastMarcher {
   // are expanded when the march starts, in this order), `negative` the
   // written nodes with phi < 0 (MarkOutside floods from them) and `largest`
   // the largest value written.
-  void AddBandSeeds(std::span<const uint32_t> expand, std::span<const uint32_t> negative,
-                    double largest);
+  void AddBandSeeds(std::vector<uint32_t> expand, std::vector<uint32_t> negative, double largest);
 
   // MarchUntil makes Alive every node whose phi is <= limit (or all nodes
   // when limit is +inf). `stop` is polled every few thousand nodes; returns
@@ -191,6 +190,8 @@ class FastMarcher {
   enum State : uint8_t { kFar = 0, kTrial = 1, kAlive = 2, kOutside = 3 };
 
   void Start();
+  // Prefetch asks the memory system for the rows around `node`.
+  void Prefetch(uint32_t node) const;
   // Expand updates the neighbours of `node`, which has just become Alive.
   void Expand(uint32_t node);
   // AliveValue returns phi of an Alive node, +inf for any other.

@@ -197,6 +197,20 @@ ExactBand SeedExactBand(const Boundary& boundary, double width, double keep_from
   std::vector<Part> parts(threads);
   const FastMarcher::BandWriter writer = marcher.band_writer();
   const double expand_from = width - 1.5 * h;
+  // The lists are reserved from the strips' estimate (with room to spare:
+  // reserved pages that are never touched cost nothing), the first part's
+  // for all parts, which are then appended to it: each list's pages are
+  // faulted in once, not once per doubling and once more per copy (a page
+  // fault costs tens of microseconds on a virtual machine).
+  auto estimate = [&](double thickness) {
+    return static_cast<size_t>(1.5 * strip_nodes * thickness / (2.0 * width)) + 4096;
+  };
+  for (size_t t = 0; t < threads; ++t) {
+    const size_t share = t == 0 ? 1 : threads;
+    parts[t].near.reserve(estimate(width - std::max(0.0, keep_from)) / share);
+    parts[t].expand.reserve(estimate(width - expand_from) / share);
+    parts[t].negative.reserve(estimate(wall) / share);
+  }
   auto fill = [&](size_t t) {
     Part& part = parts[t];
     try {
@@ -305,25 +319,23 @@ ExactBand SeedExactBand(const Boundary& boundary, double width, double keep_from
   for (size_t t = helpers.size() + 1; t < threads; ++t) fill(t);
   for (std::thread& helper : helpers) helper.join();
 
-  size_t expand = 0, negative = 0, near = 0;
   for (const Part& part : parts) {
     if (part.error) std::rethrow_exception(part.error);
-    expand += part.expand.size();
-    negative += part.negative.size();
-    near += part.near.size();
   }
-  std::vector<uint32_t> expand_all, negative_all;
-  expand_all.reserve(expand);
-  negative_all.reserve(negative);
-  band.near.reserve(near);
-  for (Part& part : parts) {
-    expand_all.insert(expand_all.end(), part.expand.begin(), part.expand.end());
-    negative_all.insert(negative_all.end(), part.negative.begin(), part.negative.end());
+  std::vector<uint32_t> expand = std::move(parts[0].expand);
+  std::vector<uint32_t> negative = std::move(parts[0].negative);
+  band.near = std::move(parts[0].near);
+  band.nodes = parts[0].nodes;
+  band.largest = parts[0].largest;
+  for (size_t t = 1; t < threads; ++t) {
+    const Part& part = parts[t];
+    expand.insert(expand.end(), part.expand.begin(), part.expand.end());
+    negative.insert(negative.end(), part.negative.begin(), part.negative.end());
     band.near.insert(band.near.end(), part.near.begin(), part.near.end());
     band.nodes += part.nodes;
     band.largest = std::max(band.largest, part.largest);
   }
-  marcher.AddBandSeeds(expand_all, negative_all, band.largest);
+  marcher.AddBandSeeds(std::move(expand), std::move(negative), band.largest);
   band.seeded = true;
   return band;
 }

@@ -114,6 +114,14 @@ class BandQueue {
     }
   }
 
+  // Ahead returns the entry `k` places after the one Next() returned last
+  // within the current bucket, or nullptr when there is none: the march
+  // prefetches the memory that entry's update will touch.
+  const uint32_t* Ahead(size_t k) const {
+    const size_t at = position_ - 1 + k;
+    return at < current_entries_.size() ? &current_entries_[at] : nullptr;
+  }
+
   // MinKey returns the smallest keys[node] among queued entries for which
   // valid(node) is true, or +inf when there is none. O(band).
   template <typename Valid>

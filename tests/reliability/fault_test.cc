@@ -244,10 +244,13 @@ TEST_F(FaultTest, DeadlinePassingWhileMarchingStopsTheWorkerSoon) {
   ServerOptions options = testing::TestServerOptions(1, 2);
   options.limits.max_grid_nodes = uint64_t{1} << 24;
   Start(options);
-  // 16M nodes, exact scheme: many seconds of marching; the client reads as
-  // fast as it can, so the worker never waits on it.
+  // 16M nodes, exact scheme, 490 levels: about 4 s of marching and
+  // contouring on the 2-core development machine (0.8 s of it the march),
+  // so the deadline passes mid-job (with a stepover of 1 the whole job now
+  // takes about as long as the deadline). The client reads as fast as it
+  // can, so the worker never waits on it.
   v1::GenerateToolpathRequest big =
-      testing::RectangleRequest(100, 100, 1, 1, 0.025, v1::SCHEME_EXACT);
+      testing::RectangleRequest(100, 100, 1, 0.1, 0.025, v1::SCHEME_EXACT);
   const Clock::time_point start = Clock::now();
   const StreamResult late = testing::RunStream(*stub_, big, milliseconds(1500));
   EXPECT_EQ(late.status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED)
