@@ -8,8 +8,9 @@ the programs and calls this). Measures, medians of --repeats runs:
            so that its peak resident memory is its own), and on the many-
            islands pocket at the default grid;
   skfmm    skfmm_bench.py, orders 1 and 2, on the same grids, plus
-           find_contours for the same levels (one process per grid and order,
-           peak memory reset between repeats);
+           find_contours for the same levels (one process per repeat, peak
+           memory reset between orders), each repeat run right before ours on
+           the same grid: the ratios compare runs of the same minute;
   clipper  clipper_bench, repeated (and direct) offsetting on Fig. 10 and the
            many-islands pocket;
   errors   accuracy_bench (vertex errors per scheme and h on three pockets);
@@ -98,47 +99,56 @@ class Suite:
         self.med = {}  # key -> median row
 
     # --- ours -------------------------------------------------------------
-    def ours(self, case, scheme, size):
-        if ("ours", case, scheme, size) in self.med:
-            return self.med[("ours", case, scheme, size)]
-        if case == "point_source":
-            cmd = self.pin + [os.path.join(self.bin, "speed_bench"), "--case", case, "--scheme",
-                              scheme, "--side", str(size)]
-        else:
-            cmd = self.pin + [os.path.join(self.bin, "speed_bench"), "--case", case, "--scheme",
-                              scheme, "--h", repr(size)]
-        runs = []
-        for _ in range(self.a.repeats):
-            runs.extend(run_json(cmd))
+    def ours_cmd(self, case, scheme, size):
+        flag = ["--side", str(size)] if case == "point_source" else ["--h", repr(size)]
+        return self.pin + [os.path.join(self.bin, "speed_bench"), "--case", case, "--scheme",
+                           scheme] + flag
+
+    def finish(self, key, runs):
         for r in runs:
             r["row"] = "run"
         self.rows.extend(runs)
         m = median_row(runs)
         m["row"] = "median"
         self.rows.append(m)
-        self.med[("ours", case, scheme, size)] = m
+        self.med[key] = m
         return m
 
+    def ours(self, case, scheme, size):
+        if ("ours", case, scheme, size) in self.med:
+            return self.med[("ours", case, scheme, size)]
+        runs = []
+        for _ in range(self.a.repeats):
+            runs.extend(run_json(self.ours_cmd(case, scheme, size)))
+        return self.finish(("ours", case, scheme, size), runs)
+
     # --- scikit-fmm -------------------------------------------------------
-    def skfmm(self, case, size):
-        cmd = self.pin + ["/usr/bin/python3", os.path.join(HERE, "skfmm_bench.py"), "--case", case,
-               "--repeats", str(self.a.repeats), "--orders", "1,2"]
+    def skfmm_once(self, case, size):
+        """One scikit-fmm process: orders 1 and 2 once each."""
+        cmd = self.pin + ["/usr/bin/python3", os.path.join(HERE, "skfmm_bench.py"), "--case",
+                          case, "--repeats", "1", "--orders", "1,2"]
         cmd += ["--side", str(size)] if case == "point_source" else ["--h", repr(size)]
         # Large arrays straight from mmap and back, so that the peak memory
         # of each call is its own (glibc would otherwise keep freed arrays).
         env = dict(os.environ, MALLOC_MMAP_THRESHOLD_="65536")
-        runs = run_json(cmd, env=env)
-        for r in runs:
-            r["row"] = "run"
-        self.rows.extend(runs)
-        out = {}
-        for order in (1, 2):
-            m = median_row([r for r in runs if r["order"] == order])
-            m["row"] = "median"
-            self.rows.append(m)
-            self.med[("skfmm", case, order, size)] = m
-            out[order] = m
-        return out
+        return run_json(cmd, env=env)
+
+    def grid_runs(self, case, size):
+        """Ours (every scheme) and scikit-fmm on one grid, interleaved: repeat
+        k of each runs in the same minute as repeat k of the others, so that
+        a slow spell of the machine (they come and go on a shared virtual
+        machine) lands on both sides of a ratio rather than on one."""
+        ours = {scheme: [] for scheme in SCHEMES}
+        peer = []
+        for _ in range(self.a.repeats):
+            peer.extend(self.skfmm_once(case, size))
+            for scheme in SCHEMES:
+                ours[scheme].extend(run_json(self.ours_cmd(case, scheme, size)))
+        for scheme in SCHEMES:
+            self.finish(("ours", case, scheme, size), ours[scheme])
+        return {order: self.finish(("skfmm", case, order, size),
+                                   [r for r in peer if r["order"] == order])
+                for order in (1, 2)}
 
     # --- Clipper ----------------------------------------------------------
     def clipper(self, case, mode):
@@ -231,7 +241,7 @@ class Suite:
             f"{'skfmm o1':>8s} {'skfmm o2':>8s} {'+contours':>9s} {'o2 err':>9s} | "
             f"{'o2/ours march':>13s} {'o2+fc/ours':>10s}")
         for size in sizes:
-            peers = self.skfmm(case, size)
+            peers = self.grid_runs(case, size)
             o2 = peers[2]
             for scheme in SCHEMES:
                 o = self.ours(case, scheme, size)
