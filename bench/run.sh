@@ -7,7 +7,7 @@
 # find_contours) and Clipper, medians of 5, ratios, every target of the issue
 # as MET / NOT MET, a JSON file of all rows and two plots in bench/results/.
 # Every timed run is pinned to CPU 0 (see run_suite.py --cpu), ours and the
-# peers alike. About 9 minutes on a 2-core machine (540 s measured at load average ~6).
+# peers alike. About 9 minutes on a 2-core machine (512 s measured).
 #
 # Usage: bench/run.sh [--smoke] [--build-dir DIR] [--bin-dir DIR] [--out DIR]
 #   --smoke      every program once on its smallest problem (seconds); results
