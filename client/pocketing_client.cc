@@ -29,7 +29,13 @@ std::chrono::milliseconds BackoffDelay(const RetryPolicy& policy, int retry) {
 }
 
 bool IsRetryable(const ClientStatus& status) {
-  if (status.code == grpc::StatusCode::UNAVAILABLE) return true;
+  // CANCELLED reaches here only when the caller did not stop the call (its
+  // own stop comes after an event, which forbids a retry): gRPC cancels a
+  // call that races with a server's final shutdown before the service has
+  // seen it, which is UNAVAILABLE in all but name.
+  if (status.code == grpc::StatusCode::UNAVAILABLE || status.code == grpc::StatusCode::CANCELLED) {
+    return true;
+  }
   return status.code == grpc::StatusCode::RESOURCE_EXHAUSTED &&
          status.error_reason != "GRID_TOO_LARGE";
 }

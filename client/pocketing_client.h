@@ -7,8 +7,10 @@
 //  - Deadlines: every call has one (ClientOptions); a GenerateToolpath
 //    deadline bounds the whole stream, and the server stops the job when it
 //    passes (DEADLINE_EXCEEDED).
-//  - Retries: a call that ends UNAVAILABLE (no server yet, draining) or
-//    RESOURCE_EXHAUSTED (queue full) is made again after an exponential
+//  - Retries: a call that ends UNAVAILABLE (no server yet, draining),
+//    RESOURCE_EXHAUSTED (queue full) or CANCELLED without the caller asking
+//    (a server's final shutdown cancels calls it has not started) is made
+//    again after an exponential
 //    backoff with jitter, at most RetryPolicy::max_attempts calls in all and
 //    never past RetryPolicy::max_total from the first call's start. A
 //    GenerateToolpath call is retried only while no event of it has reached
@@ -45,7 +47,8 @@ namespace pocketing::client {
 // and ends CANCELLED.
 using EventCallback = std::function<bool(const v1::GenerateToolpathResponse& event)>;
 
-// RetryPolicy bounds the retries of UNAVAILABLE and RESOURCE_EXHAUSTED.
+// RetryPolicy bounds the retries of UNAVAILABLE, RESOURCE_EXHAUSTED and
+// CANCELLED (see above).
 struct RetryPolicy {
   // max_attempts is the most calls made for one request (>= 1; 1: no retry).
   int max_attempts = 5;

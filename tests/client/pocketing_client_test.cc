@@ -178,9 +178,9 @@ TEST(BackoffTest, RetryableCodes) {
   EXPECT_TRUE(IsRetryable(full));
   full.error_reason = "GRID_TOO_LARGE";
   EXPECT_FALSE(IsRetryable(full));
-  for (grpc::StatusCode code :
-       {grpc::StatusCode::INVALID_ARGUMENT, grpc::StatusCode::DEADLINE_EXCEEDED,
-        grpc::StatusCode::CANCELLED, grpc::StatusCode::INTERNAL}) {
+  EXPECT_TRUE(IsRetryable(MakeClientStatus(grpc::StatusCode::CANCELLED, "")));
+  for (grpc::StatusCode code : {grpc::StatusCode::INVALID_ARGUMENT,
+                                grpc::StatusCode::DEADLINE_EXCEEDED, grpc::StatusCode::INTERNAL}) {
     EXPECT_FALSE(IsRetryable(MakeClientStatus(code, ""))) << StatusCodeName(code);
   }
 }
@@ -259,6 +259,19 @@ TEST_F(PocketingClientTest, NeverRetriesAJobThatHasStreamed) {
   EXPECT_EQ(status.attempts, 1);
   EXPECT_EQ(service_.calls(), 1);
   EXPECT_EQ(events.size(), 1u);
+}
+
+// A call the server cancelled before any event (as gRPC does to calls that
+// race with a server's final shutdown) is made again.
+TEST_F(PocketingClientTest, RetriesACancelBeforeAnyEvent) {
+  service_.Script({{0, grpc::Status(grpc::StatusCode::CANCELLED, "server shutting down")}},
+                  {3, grpc::Status::OK});
+  std::vector<v1::GenerateToolpathResponse> events;
+  const ClientStatus status = Client()->Generate(Request(), Collect(&events));
+  EXPECT_TRUE(status.ok()) << status.ToString();
+  EXPECT_EQ(status.attempts, 2);
+  EXPECT_EQ(service_.calls(), 2);
+  EXPECT_EQ(events.size(), 3u);
 }
 
 TEST_F(PocketingClientTest, GridTooLargeIsNotRetriedAndItsErrorInfoIsDecoded) {

@@ -7,7 +7,8 @@
 // received) or UNAVAILABLE with no summary (cancelled at the end of the grace
 // period, or refused while draining, or refused by a server that is gone),
 // or, for a call refused at once by the full queue, RESOURCE_EXHAUSTED with
-// nothing streamed:
+// nothing streamed, or, for a call that races with the final shutdown,
+// CANCELLED with nothing streamed:
 // nothing half-written, nothing hung. pocketd exits with status 0 within the
 // grace period plus a bound for the final flush.
 
@@ -44,10 +45,11 @@ constexpr milliseconds kExitBound(kGrace + milliseconds(15000));
 // stalling it.
 constexpr milliseconds kCallDeadline(60000);
 
-// LongJob: a 100 x 100 rectangle at h = 0.05 (2001^2 nodes, ~200 levels of
-// ~8000 points): seconds of work, far beyond the 1 s grace.
+// LongJob: a 100 x 100 rectangle at h = 0.05 (2001^2 nodes, ~250 levels of
+// ~8000 points): seconds of work, far beyond the 1 s grace (with a stepover
+// of 0.5 it had come down to about 0.7 s on the development machine).
 v1::GenerateToolpathRequest LongJob() {
-  return testing::RectangleRequest(100, 100, 0.5, 0.5, 0.05);
+  return testing::RectangleRequest(100, 100, 0.5, 0.2, 0.05);
 }
 
 // ShortJob: a few milliseconds of work.
@@ -147,6 +149,12 @@ TEST(SigtermUnderLoadTest, EveryCallEndsCompleteOrUnavailableAndPocketdExitsZero
       EXPECT_EQ(o.summary_levels, o.levels);
     } else if (o.code == grpc::StatusCode::RESOURCE_EXHAUSTED) {
       // Refused at once by a full queue (before SIGTERM): nothing streamed.
+      EXPECT_EQ(o.levels, 0) << o.message;
+      EXPECT_EQ(o.summary_levels, -1) << o.message;
+    } else if (o.code == grpc::StatusCode::CANCELLED) {
+      // A call that raced with the final shutdown: gRPC cancels it before the
+      // service has seen it (the client library retries it like
+      // UNAVAILABLE). Nothing may have streamed.
       EXPECT_EQ(o.levels, 0) << o.message;
       EXPECT_EQ(o.summary_levels, -1) << o.message;
     } else {
