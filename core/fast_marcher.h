@@ -96,8 +96,6 @@ class FastMarcher {
   // marcher only learns which written nodes to expand from AddBandSeeds.
   class BandWriter {
    public:
-    // reached reports whether the node is already seeded (or not Far).
-    bool reached(uint32_t node) const { return state_[node] != kFar; }
     void Put(uint32_t node, double value, uint32_t feature, double t) const {
       value_[node] = value;
       state_[node] = kAlive;

@@ -9,6 +9,7 @@
 #include <limits>
 #include <system_error>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "core/geometry.h"
@@ -34,10 +35,6 @@ constexpr double kFreeWork = 65536.0;
 // Pieces' row blocks: the pieces that can reach a row are listed per block
 // of this many rows.
 constexpr int64_t kRowsPerBlock = 8;
-
-// A closest point this near a feature's end (in t) is a joint: its side is
-// Boundary::Side's (the pseudo-normal), as there.
-constexpr double kJointT = 1e-9;
 
 // BandPiece is a part of a feature with its box: a whole line, or an arc of
 // at most pi/4 sweep (so that its box hugs it).
@@ -74,25 +71,6 @@ bool RowReach(const BandPiece& piece, const Feature& f, double y, double reach, 
   *x0 = lo - across;
   *x1 = hi + across;
   return true;
-}
-
-// SideOf is Boundary::Side for the closest point `cp` of feature `id` to q,
-// in closed form away from joints: for a line, the side of its direction; for
-// an arc, q is left of the direction of travel when it is inside the circle
-// and the arc turns left (sweep > 0), or outside and it turns right.
-int SideOf(const Boundary& boundary, uint32_t id, const Feature& f, Vec2 q, const CurvePoint& cp) {
-  if (cp.parameter > kJointT && cp.parameter < 1.0 - kJointT) {
-    bool left;
-    if (f.kind == FeatureKind::kLine) {
-      left = Dot(q - cp.point, LeftNormal(f.b - f.a)) > 0.0;
-    } else if (f.kind == FeatureKind::kArc) {
-      left = (f.sweep_angle > 0.0) == (SquaredNorm(q - f.center) < f.radius * f.radius);
-    } else {
-      return boundary.Side(q, {id, cp.parameter, cp.point, cp.distance});
-    }
-    return left == boundary.region_on_left(boundary.loop_of(id)) ? 1 : -1;
-  }
-  return boundary.Side(q, {id, cp.parameter, cp.point, cp.distance});
 }
 
 }  // namespace
@@ -219,6 +197,7 @@ ExactBand SeedExactBand(const Boundary& boundary, double width, double keep_from
         uint32_t feature;
       };
       std::vector<Interval> intervals;
+      std::vector<std::pair<int64_t, int64_t>> spans;  // [i0, i1], inclusive
       // The row's best distance and feature per node (the closest point
       // itself is measured again for the winner only).
       std::vector<double> best(grid.width);
@@ -241,12 +220,17 @@ ExactBand SeedExactBand(const Boundary& boundary, double width, double keep_from
           return a.i0 != b.i0 ? a.i0 < b.i0 : (a.i1 != b.i1 ? a.i1 < b.i1 : a.feature < b.feature);
         });
         // The row's nodes in some interval: merged spans, in increasing i.
-        int64_t span_end = -1;
+        spans.clear();
         for (const Interval& in : intervals) {
-          for (int64_t i = std::max(in.i0, span_end + 1); i <= in.i1; ++i) {
-            best[i] = std::numeric_limits<double>::infinity();
+          if (!spans.empty() && in.i0 <= spans.back().second + 1) {
+            spans.back().second = std::max(spans.back().second, in.i1);
+          } else {
+            spans.push_back({in.i0, in.i1});
           }
-          span_end = std::max(span_end, in.i1);
+        }
+        for (const auto& [i0, i1] : spans) {
+          std::fill(best.begin() + i0, best.begin() + i1 + 1,
+                    std::numeric_limits<double>::infinity());
         }
         for (const Interval& in : intervals) {
           const Feature& f = features[in.feature];
@@ -278,17 +262,16 @@ ExactBand SeedExactBand(const Boundary& boundary, double width, double keep_from
           }
         }
         const uint32_t row_base = static_cast<uint32_t>(j) * grid.width;
-        span_end = -1;
-        for (const Interval& in : intervals) {
-          for (int64_t i = std::max(in.i0, span_end + 1); i <= in.i1; ++i) {
+        for (const auto& [i0, i1] : spans) {
+          for (int64_t i = i0; i <= i1; ++i) {
             if (!(best[i] <= width)) continue;
             const uint32_t node = row_base + static_cast<uint32_t>(i);
-            if (writer.reached(node)) continue;
             const Vec2 q{grid.origin.x + h * static_cast<double>(i), y};
             const uint32_t id = best_feature[i];
             const CurvePoint cp = ClosestPointNear(features[id], q, 0.0);
             const double d = cp.distance;
-            const int side = d > 0.0 ? SideOf(boundary, id, features[id], q, cp) : 0;
+            const int side =
+                d > 0.0 ? boundary.Side(q, {id, cp.parameter, cp.point, cp.distance}) : 0;
             if (side > 0) {
               writer.Put(node, d, id, cp.parameter);
               ++part.nodes;
@@ -301,7 +284,6 @@ ExactBand SeedExactBand(const Boundary& boundary, double width, double keep_from
               if (side < 0) part.negative.push_back(node);
             }
           }
-          span_end = std::max(span_end, in.i1);
         }
       }
     } catch (...) {

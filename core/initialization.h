@@ -70,7 +70,8 @@ struct ExactBand {
 // SeedExactBand seeds a kExact march with the exact signed distance of every
 // region node within `width` of the boundary, and of every outside node
 // within 1.5h (the wall that keeps the march in the region and that
-// MarkOutside floods from), in place of InitializeNearBoundary. Each value is
+// MarkOutside floods from), in place of InitializeNearBoundary, on a marcher
+// nothing has been seeded into. Each value is
 // the global minimum over every feature of the closest-point distance
 // (closed form for lines and arcs), measured only at the nodes a feature can
 // be within `width` of: each feature is cut into pieces (a line whole, an

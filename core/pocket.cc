@@ -836,6 +836,18 @@ int Boundary::Side(Vec2 q, const BoundaryPoint& at) const {
   // Closest points this near a joint (in t) use the joint's pseudo-normal.
   constexpr double kJointT = 1e-9;
   const Feature& f = features_[at.feature];
+  const bool region_left = region_on_left(loop_of(at.feature));
+  if (at.t > kJointT && at.t < 1.0 - kJointT && f.kind != FeatureKind::kBezier) {
+    // Away from joints, in closed form: q - at.point lies along the normal,
+    // so for a line the side of its direction decides, and for an arc q is
+    // left of the direction of travel when it is inside the circle and the
+    // arc turns left (sweep > 0), or outside and it turns right.
+    const bool left =
+        f.kind == FeatureKind::kLine
+            ? Dot(q - at.point, LeftNormal(f.b - f.a)) > 0.0
+            : (f.sweep_angle > 0.0) == (SquaredNorm(q - f.center) < f.radius * f.radius);
+    return left == region_left ? 1 : -1;
+  }
   Vec2 n;
   if (at.t <= kJointT) {
     const Feature& prev = features_[PreviousFeature(at.feature)];
@@ -846,7 +858,7 @@ int Boundary::Side(Vec2 q, const BoundaryPoint& at) const {
   }
   if (!(SquaredNorm(n) > 1e-24)) n = LeftNormal(TangentAt(f, at.t));
   const bool left = Dot(q - at.point, n) > 0.0;
-  return left == region_on_left(loop_of(at.feature)) ? 1 : -1;
+  return left == region_left ? 1 : -1;
 }
 
 double Boundary::SignedDistance(Vec2 q) const {

@@ -129,14 +129,6 @@ int DropEnclosedDuplicates(std::vector<Contour>& contours) {
   return dropped;
 }
 
-// TopologyDoubt returns a note when the grid may not have resolved the
-// level's topology, or an empty string:
-//  - a saddle cell: the level pinches within one cell;
-//  - a loop whose raw vertices span less than 2h: it could vanish or split
-//    on a finer grid;
-//  - two loops, or two parts of one loop more than 4h apart along it, whose
-//    raw vertices come within 2h of each other: a neck narrower than the
-//    grid can resolve may join or part them.
 // TopologyScratch is TopologyDoubt's memory, kept from one level to the
 // next so that it is allocated (and its pages faulted in) once per job.
 struct TopologyScratch {
@@ -156,6 +148,14 @@ struct TopologyScratch {
   std::vector<double> perimeter;
 };
 
+// TopologyDoubt returns a note when the grid may not have resolved the
+// level's topology, or an empty string:
+//  - a saddle cell: the level pinches within one cell;
+//  - a loop whose raw vertices span less than 2h: it could vanish or split
+//    on a finer grid;
+//  - two loops, or two parts of one loop more than 4h apart along it, whose
+//    raw vertices come within 2h of each other: a neck narrower than the
+//    grid can resolve may join or part them.
 std::string TopologyDoubt(const std::vector<ContourLoop>& loops, const ContourStats& stats,
                           double h, TopologyScratch& scratch) {
   if (stats.saddle_cells > 0) {
