@@ -11,6 +11,9 @@ the programs and calls this). Measures, medians of --repeats runs:
            find_contours for the same levels (one process per repeat, peak
            memory reset between orders), each repeat run right before ours on
            the same grid: the ratios compare runs of the same minute;
+  growth   the grids nearest 1e5 and 1.6e7 nodes again, per case and scheme,
+           in --repeats back-to-back pairs: the growth target is judged on
+           the median of the pairs' ratios;
   clipper  clipper_bench, repeated (and direct) offsetting on Fig. 10 and the
            many-islands pocket;
   errors   accuracy_bench (vertex errors per scheme and h on three pockets);
@@ -150,6 +153,35 @@ class Suite:
                                    [r for r in peer if r["order"] == order])
                 for order in (1, 2)}
 
+    def growth_pairs(self, case, scheme, sizes):
+        """The growth target's two grids run back to back, --repeats times:
+        each pair of runs is of the same minute, as each ratio to a peer is.
+        The grid tables alone compare a 1e5-node run with a 1.6e7-node run
+        taken minutes apart, and this machine's memory-bound speed changes
+        from minute to minute by more than the bound allows (a 1.6e7-node
+        march took 0.91 s in one minute and 1.2-1.6 s a few minutes later,
+        the 1e5-node march 4.0-4.1 ms in both)."""
+        rows = [self.med[("ours", case, scheme, s)] for s in sizes]
+        small = min(rows, key=lambda r: abs(math.log(r["nodes"] / 1e5)))
+        big = min(rows, key=lambda r: abs(math.log(r["nodes"] / 1.6e7)))
+        size = {r["nodes"]: s for r, s in zip(rows, sizes)}
+        pairs = []
+        for _ in range(self.a.repeats):
+            lo = run_json(self.ours_cmd(case, scheme, size[small["nodes"]]))[0]
+            hi = run_json(self.ours_cmd(case, scheme, size[big["nodes"]]))[0]
+            pair = {"row": "growth_pair", "case": case, "scheme": scheme,
+                    "small_nodes": lo["nodes"], "big_nodes": hi["nodes"]}
+            for what in ("march_seconds", "total_seconds"):
+                pair["small_" + what] = lo[what]
+                pair["big_" + what] = hi[what]
+                pair["growth_" + what] = (hi[what] / hi["nodes"]) / (lo[what] / lo["nodes"])
+            pairs.append(pair)
+        self.rows.extend(pairs)
+        self.growth[(case, scheme)] = pairs
+        log(f"  {case:12s} {scheme:>13s}: march x" +
+            " ".join(f"{p['growth_march_seconds']:.2f}" for p in pairs) + ", whole job x" +
+            " ".join(f"{p['growth_total_seconds']:.2f}" for p in pairs))
+
     # --- Clipper ----------------------------------------------------------
     def clipper(self, case, mode):
         cmd = self.pin + [os.path.join(self.bin, "clipper_bench"), "--case", case, "--mode", mode]
@@ -177,6 +209,13 @@ class Suite:
         self.grid_table("point_source", sides)
         log("== Fig. 10 pocket (R = 11, S = 22), ours (whole job) vs scikit-fmm + find_contours")
         self.grid_table("fig10", hs)
+
+        self.growth = {}
+        if not a.smoke:
+            log("== growth: the grids nearest 1e5 and 1.6e7 nodes run in pairs, small then big")
+            for case, sizes in (("point_source", sides), ("fig10", hs)):
+                for scheme in SCHEMES:
+                    self.growth_pairs(case, scheme, sizes)
 
         log("== many islands (400 64-gons, R = 3, S = 4, every level) and Fig. 10: ours vs Clipper")
         cases = [("fig10", FIG10_TARGET_H if not a.smoke else hs[0]),
@@ -329,16 +368,23 @@ class Suite:
             bound = math.log(hi) / math.log(lo)
             for case, sizes in (("point_source", sides), ("fig10", hs)):
                 for scheme in SCHEMES:
+                    # Judged on the same-minute pairs (growth_pairs); the
+                    # grid tables' medians, minutes apart, are shown beside.
+                    pairs = self.growth[(case, scheme)]
                     rows = [self.med[("ours", case, scheme, s)] for s in sizes]
                     small = min(rows, key=lambda r: abs(math.log(r["nodes"] / lo)))
                     big = min(rows, key=lambda r: abs(math.log(r["nodes"] / hi)))
                     for what in ("march_seconds", "total_seconds"):
-                        g = (big[what] / big["nodes"]) / (small[what] / small["nodes"])
+                        g = statistics.median(p["growth_" + what] for p in pairs)
+                        apart = (big[what] / big["nodes"]) / (small[what] / small["nodes"])
                         gl = math.log(big["nodes"]) / math.log(small["nodes"])
                         add(f"growth {case} {scheme} {what.split('_')[0]}: time per node "
                             f"{small['nodes']:.0f} -> {big['nodes']:.0f} nodes grows <= log N",
                             g <= gl,
-                            f"time per node x{g:.3f}, log N x{gl:.3f} (bound {bound:.3f} for "
+                            f"time per node x{g:.3f} (median of {len(pairs)} same-minute pairs, "
+                            f"x{min(p['growth_' + what] for p in pairs):.2f}-"
+                            f"x{max(p['growth_' + what] for p in pairs):.2f}; the grid tables' "
+                            f"medians x{apart:.3f}), log N x{gl:.3f} (bound {bound:.3f} for "
                             "1e5 -> 1.6e7)")
         log("== targets")
         for x in t:
