@@ -6,7 +6,12 @@
 #include <pthread.h>
 #include <signal.h>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -29,6 +34,24 @@ bool WritePortFile(const std::string& path, int port) {
   return std::rename(temporary.c_str(), path.c_str()) == 0;
 }
 
+// KeepFreedHeap makes glibc keep the heap a finished job freed for the next
+// job, instead of handing it back to the kernel, unless the operator chose
+// otherwise through glibc's own environment variables. By default glibc
+// maps a large block fresh and unmaps it when freed (the threshold moves
+// up only as such blocks are freed) and trims the top of the heap past
+// 128 KiB free, so every job faulted its contour and output buffers in
+// again: about 1,200 page faults per warm job on Fig. 10 at h = 0.25. With
+// blocks up to 64 MiB taken from the heap and up to 256 MiB of free heap
+// kept, a warm job takes 26 faults and its contouring 0.025 s instead of
+// 0.037 s (measured in-process on the project's VM). The grid arrays are
+// mapped by the solver itself and are returned when a job ends.
+void KeepFreedHeap() {
+#if defined(__GLIBC__)
+  if (std::getenv("MALLOC_MMAP_THRESHOLD_") == nullptr) mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  if (std::getenv("MALLOC_TRIM_THRESHOLD_") == nullptr) mallopt(M_TRIM_THRESHOLD, 256 << 20);
+#endif
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -45,6 +68,7 @@ int main(int argc, char** argv) {
     std::fputs(pocketing::server::PocketdUsage().c_str(), stdout);
     return 0;
   }
+  KeepFreedHeap();
 
   auto logger = spdlog::stderr_logger_mt("pocketd");
   spdlog::set_default_logger(logger);
