@@ -51,6 +51,14 @@ inline Grid GridFor(const Box& bounds, double h) {
   const double w = std::ceil(bounds.width() / h) + 1 + 2 * kGridMargin;
   const double hh = std::ceil(bounds.height() / h) + 1 + 2 * kGridMargin;
   if (!(w < 2147483648.0) || !(hh < 2147483648.0)) return grid;
+  // Every node's coordinates must be finite (h near the largest double
+  // would overflow them).
+  if (!std::isfinite(bounds.min.x - kGridMargin * h) ||
+      !std::isfinite(bounds.min.y - kGridMargin * h) ||
+      !std::isfinite(bounds.min.x + (w - 1 - kGridMargin) * h) ||
+      !std::isfinite(bounds.min.y + (hh - 1 - kGridMargin) * h)) {
+    return grid;
+  }
   grid.h = h;
   grid.origin = {bounds.min.x - kGridMargin * h, bounds.min.y - kGridMargin * h};
   grid.width = static_cast<uint32_t>(w);

@@ -39,8 +39,12 @@ absl::Status CheckOptions(const ToolpathOptions& o, const Grid& grid) {
   if (!(o.tolerance > 0.0) || !std::isfinite(o.tolerance)) {
     return absl::InvalidArgumentError("tolerance must be positive and finite");
   }
-  if (grid.width < 2 || grid.height < 2 || !(grid.h > 0.0) || !std::isfinite(grid.h)) {
-    return absl::InvalidArgumentError("grid must have at least 2x2 nodes and a positive spacing");
+  if (grid.width < 2 || grid.height < 2 || !(grid.h > 0.0) || !std::isfinite(grid.h) ||
+      !std::isfinite(grid.origin.x) || !std::isfinite(grid.origin.y) ||
+      !std::isfinite(grid.origin.x + (grid.width - 1.0) * grid.h) ||
+      !std::isfinite(grid.origin.y + (grid.height - 1.0) * grid.h)) {
+    return absl::InvalidArgumentError(
+        "grid must have at least 2x2 nodes, a positive spacing and finite coordinates");
   }
   if (o.scheme != Scheme::kAxis && o.scheme != Scheme::kMultiStencil &&
       o.scheme != Scheme::kExact) {

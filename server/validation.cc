@@ -348,9 +348,24 @@ std::vector<FieldViolation> ValidateRequest(const v1::GenerateToolpathRequest& r
         // The level count, now that the pocket is known to be sound
         // (without the grid term: a coarse grid_resolution should not make
         // a sound stepover look absurd; PrepareJob adds it for its cap).
-        const double levels = RequestLevelBound(request, OuterBox(converted), 0.0);
+        const Box outer = OuterBox(converted);
+        const double levels = RequestLevelBound(request, outer, 0.0);
         const uint32_t cap = request.max_levels();
-        if (levels > limits.max_levels && (cap == 0 || cap > limits.max_levels)) {
+        // A spacing beyond the pocket's larger side puts the whole pocket
+        // within one cell (no level can be resolved), and one near the
+        // largest double would overflow the grid's own coordinates.
+        const double side = std::max(outer.width(), outer.height());
+        const double coverage_h =
+            request.has_machining() ? request.machining().coverage_resolution() : 0.0;
+        if (h > side) {
+          add("grid_resolution",
+              absl::StrCat("must be at most the pocket's larger side ", Number(side),
+                           " (0: the server chooses), got ", Number(h)));
+        } else if (coverage_h > side) {
+          add("machining.coverage_resolution",
+              absl::StrCat("must be at most the pocket's larger side ", Number(side),
+                           " (0: min(tool_radius, stepover) / 16), got ", Number(coverage_h)));
+        } else if (levels > limits.max_levels && (cap == 0 || cap > limits.max_levels)) {
           add("stepover",
               absl::StrFormat("gives up to %.0f levels in this pocket; this server runs at most "
                               "%d levels per job: use a larger stepover or set max_levels",

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <limits>
 #include <numbers>
 #include <vector>
 
@@ -293,6 +294,23 @@ TEST(ToolpathTest, BadOptionsAreInvalidArgument) {
   }
   auto result = GenerateToolpath(b, Options(Scheme::kMultiStencil, 11, 22, 2.0), Grid{}, sink);
   EXPECT_EQ(result.status().code(), absl::StatusCode::kInvalidArgument);
+  // A grid whose nodes' coordinates are not finite (its origin overflowed).
+  Grid overflowed = grid;
+  overflowed.origin.x = -std::numeric_limits<double>::infinity();
+  result = GenerateToolpath(b, Options(Scheme::kMultiStencil, 11, 22, 2.0), overflowed, sink);
+  EXPECT_EQ(result.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(result.status().message().find("finite coordinates"), std::string::npos);
+}
+
+TEST(ToolpathTest, GridForASpacingThatOverflowsTheCoordinatesIsEmpty) {
+  // Found by request_fuzzer: h = 8.98847e307 on a 40 x 30 pocket put the
+  // origin at -inf. GridFor plans no grid instead.
+  const Box box{{0, 0}, {40, 30}};
+  const Grid g = GridFor(box, 8.98847e307);
+  EXPECT_EQ(g.width, 0u);
+  EXPECT_EQ(g.height, 0u);
+  // One cell over the box, plus the margin: finite, so planned.
+  EXPECT_EQ(GridFor(box, 1e300).width, static_cast<uint32_t>(2 + 2 * kGridMargin));
 }
 
 TEST(ToolpathTest, ChooseGridResolutionRespectsTheNodeLimit) {

@@ -355,6 +355,12 @@ std::vector<BadInputCase> BadInputCases() {
        kExhausted, "GRID_TOO_LARGE"},
       {"grid_resolution_denormal", Mutated([](Request* r) { r->set_grid_resolution(5e-324); }),
        kExhausted, "GRID_TOO_LARGE"},
+      // Found by request_fuzzer: the grid's origin overflowed to -inf.
+      {"grid_resolution_near_the_largest_double",
+       Mutated([](Request* r) { r->set_grid_resolution(8.98847e307); }), kInvalid,
+       "grid_resolution"},
+      {"grid_resolution_beyond_the_pocket",
+       Mutated([](Request* r) { r->set_grid_resolution(1e6); }), kInvalid, "grid_resolution"},
       {"coordinates_beyond_the_tolerance", Mutated([](Request* r) {
          r->mutable_pocket()->clear_islands();
          *Boundary(r) = RectangleProto(1e15, 1e15, 1e15 + 4e13, 1e15 + 3e13);

@@ -84,6 +84,19 @@ TEST(ValidateRequestTest, DescriptionsSayWhatWasSentAndWhatIsAllowed) {
   EXPECT_NE(v[0].description.find("diameter"), std::string::npos) << v[0].description;
 }
 
+TEST(ValidateRequestTest, GridResolutionIsAtMostThePocketsLargerSide) {
+  // RectangleRequest(10, 8, ...)'s larger side is 10. Found by
+  // request_fuzzer: 8.98847e307 overflowed the grid's origin to -inf.
+  for (const double h : {10.5, 1e6, 8.98847e307}) {
+    v1::GenerateToolpathRequest request = RectangleRequest(10, 8, 1, 1, h);
+    const std::vector<FieldViolation> v = ValidateRequest(request, RequestLimits());
+    ASSERT_EQ(v.size(), 1u) << h;
+    EXPECT_EQ(v[0].field, "grid_resolution");
+    EXPECT_NE(v[0].description.find("larger side 10"), std::string::npos) << v[0].description;
+  }
+  EXPECT_TRUE(ValidateRequest(RectangleRequest(10, 8, 1, 1, 10), RequestLimits()).empty());
+}
+
 TEST(ValidateRequestTest, NoGeometryCheckWithABadTolerance) {
   // The boundary is open, but with no usable tolerance only the tolerance is
   // reported (closure is judged against it).
@@ -139,6 +152,11 @@ std::vector<MachiningCase> MachiningCases() {
       {"lead_in_negative", [](M* m) { m->set_lead_in(-1); }, "machining.lead_in", "[0, 2]"},
       {"coverage_resolution_negative", [](M* m) { m->set_coverage_resolution(-0.01); },
        "machining.coverage_resolution", ">= 0"},
+      {"coverage_resolution_beyond_the_pocket", [](M* m) { m->set_coverage_resolution(10.5); },
+       "machining.coverage_resolution", "larger side 10"},
+      {"coverage_resolution_near_the_largest_double",
+       [](M* m) { m->set_coverage_resolution(8.98847e307); }, "machining.coverage_resolution",
+       "larger side 10"},
   };
 }
 
