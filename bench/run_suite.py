@@ -153,6 +153,13 @@ class Suite:
                                    [r for r in peer if r["order"] == order])
                 for order in (1, 2)}
 
+    def growth_ends(self, case, scheme, sizes):
+        """The grid tables' median rows (and sizes) nearest 1e5 and 1.6e7
+        nodes: the two ends of the growth target."""
+        rows = [(self.med[("ours", case, scheme, s)], s) for s in sizes]
+        return tuple(min(rows, key=lambda rs: abs(math.log(rs[0]["nodes"] / n)))
+                     for n in (1e5, 1.6e7))
+
     def growth_pairs(self, case, scheme, sizes):
         """The growth target's two grids run back to back, --repeats times:
         each pair of runs is of the same minute, as each ratio to a peer is.
@@ -161,14 +168,11 @@ class Suite:
         from minute to minute by more than the bound allows (a 1.6e7-node
         march took 0.91 s in one minute and 1.2-1.6 s a few minutes later,
         the 1e5-node march 4.0-4.1 ms in both)."""
-        rows = [self.med[("ours", case, scheme, s)] for s in sizes]
-        small = min(rows, key=lambda r: abs(math.log(r["nodes"] / 1e5)))
-        big = min(rows, key=lambda r: abs(math.log(r["nodes"] / 1.6e7)))
-        size = {r["nodes"]: s for r, s in zip(rows, sizes)}
+        (small, small_size), (big, big_size) = self.growth_ends(case, scheme, sizes)
         pairs = []
         for _ in range(self.a.repeats):
-            lo = run_json(self.ours_cmd(case, scheme, size[small["nodes"]]))[0]
-            hi = run_json(self.ours_cmd(case, scheme, size[big["nodes"]]))[0]
+            lo = run_json(self.ours_cmd(case, scheme, small_size))[0]
+            hi = run_json(self.ours_cmd(case, scheme, big_size))[0]
             pair = {"row": "growth_pair", "case": case, "scheme": scheme,
                     "small_nodes": lo["nodes"], "big_nodes": hi["nodes"]}
             for what in ("march_seconds", "total_seconds"):
@@ -371,9 +375,7 @@ class Suite:
                     # Judged on the same-minute pairs (growth_pairs); the
                     # grid tables' medians, minutes apart, are shown beside.
                     pairs = self.growth[(case, scheme)]
-                    rows = [self.med[("ours", case, scheme, s)] for s in sizes]
-                    small = min(rows, key=lambda r: abs(math.log(r["nodes"] / lo)))
-                    big = min(rows, key=lambda r: abs(math.log(r["nodes"] / hi)))
+                    (small, _), (big, _) = self.growth_ends(case, scheme, sizes)
                     for what in ("march_seconds", "total_seconds"):
                         g = statistics.median(p["growth_" + what] for p in pairs)
                         apart = (big[what] / big["nodes"]) / (small[what] / small["nodes"])

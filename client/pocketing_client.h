@@ -10,12 +10,10 @@
 //  - Retries: a call that ends UNAVAILABLE (no server yet, draining),
 //    RESOURCE_EXHAUSTED (queue full) or CANCELLED without the caller asking
 //    (a server's final shutdown cancels calls it has not started) is made
-//    again after an exponential
-//    backoff with jitter, at most RetryPolicy::max_attempts calls in all and
-//    never past RetryPolicy::max_total from the first call's start. A
-//    GenerateToolpath call is retried only while no event of it has reached
-//    the callback (a job that has started streaming is never run twice), and
-//    a RESOURCE_EXHAUSTED whose ErrorInfo reason is GRID_TOO_LARGE is not
+//    again after an exponential backoff with jitter, at most RetryPolicy::max_attempts calls in all
+//    and never past RetryPolicy::max_total from the first call's start. A GenerateToolpath call is
+//    retried only while no event of it has reached the callback (a job that has started streaming
+//    is never run twice), and a RESOURCE_EXHAUSTED whose ErrorInfo reason is GRID_TOO_LARGE is not
 //    retried (the same request is refused again).
 //  - Errors: ClientStatus (client_status.h) with the code, the message and
 //    every google.rpc.BadRequest field violation.

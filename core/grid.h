@@ -34,6 +34,14 @@ struct Grid {
 
   // PositionOf returns the coordinates of the node with index `node`.
   Vec2 PositionOf(uint32_t node) const { return Position(node % width, node / width); }
+
+  // finite reports whether every node's coordinates are finite (a spacing
+  // near the largest double overflows them).
+  bool finite() const {
+    return std::isfinite(origin.x) && std::isfinite(origin.y) &&
+           std::isfinite(origin.x + (width - 1.0) * h) &&
+           std::isfinite(origin.y + (height - 1.0) * h);
+  }
 };
 
 // GridMargin is the number of cells a pocket's grid extends beyond the
@@ -43,7 +51,8 @@ inline constexpr int kGridMargin = 2;
 
 // GridFor returns the grid of spacing h covering `bounds` with kGridMargin
 // cells to spare on every side, or a grid with width 0 when h is not positive
-// and finite, or when either dimension would exceed 2^31 nodes. Cheap: callers
+// and finite, when either dimension would exceed 2^31 nodes, or when the
+// nodes' coordinates would not be finite (Grid::finite). Cheap: callers
 // use it to refuse oversized jobs before anything is allocated.
 inline Grid GridFor(const Box& bounds, double h) {
   Grid grid;
@@ -51,19 +60,11 @@ inline Grid GridFor(const Box& bounds, double h) {
   const double w = std::ceil(bounds.width() / h) + 1 + 2 * kGridMargin;
   const double hh = std::ceil(bounds.height() / h) + 1 + 2 * kGridMargin;
   if (!(w < 2147483648.0) || !(hh < 2147483648.0)) return grid;
-  // Every node's coordinates must be finite (h near the largest double
-  // would overflow them).
-  if (!std::isfinite(bounds.min.x - kGridMargin * h) ||
-      !std::isfinite(bounds.min.y - kGridMargin * h) ||
-      !std::isfinite(bounds.min.x + (w - 1 - kGridMargin) * h) ||
-      !std::isfinite(bounds.min.y + (hh - 1 - kGridMargin) * h)) {
-    return grid;
-  }
   grid.h = h;
   grid.origin = {bounds.min.x - kGridMargin * h, bounds.min.y - kGridMargin * h};
   grid.width = static_cast<uint32_t>(w);
   grid.height = static_cast<uint32_t>(hh);
-  return grid;
+  return grid.finite() ? grid : Grid{};
 }
 
 // GridNodeCount returns the node count GridFor(bounds, h) would have, as a

@@ -40,9 +40,7 @@ absl::Status CheckOptions(const ToolpathOptions& o, const Grid& grid) {
     return absl::InvalidArgumentError("tolerance must be positive and finite");
   }
   if (grid.width < 2 || grid.height < 2 || !(grid.h > 0.0) || !std::isfinite(grid.h) ||
-      !std::isfinite(grid.origin.x) || !std::isfinite(grid.origin.y) ||
-      !std::isfinite(grid.origin.x + (grid.width - 1.0) * grid.h) ||
-      !std::isfinite(grid.origin.y + (grid.height - 1.0) * grid.h)) {
+      !grid.finite()) {
     return absl::InvalidArgumentError(
         "grid must have at least 2x2 nodes, a positive spacing and finite coordinates");
   }

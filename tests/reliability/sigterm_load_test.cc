@@ -147,14 +147,12 @@ TEST(SigtermUnderLoadTest, EveryCallEndsCompleteOrUnavailableAndPocketdExitsZero
     if (o.code == grpc::StatusCode::OK) {
       EXPECT_TRUE(o.summary_last);
       EXPECT_EQ(o.summary_levels, o.levels);
-    } else if (o.code == grpc::StatusCode::RESOURCE_EXHAUSTED) {
-      // Refused at once by a full queue (before SIGTERM): nothing streamed.
-      EXPECT_EQ(o.levels, 0) << o.message;
-      EXPECT_EQ(o.summary_levels, -1) << o.message;
-    } else if (o.code == grpc::StatusCode::CANCELLED) {
-      // A call that raced with the final shutdown: gRPC cancels it before the
-      // service has seen it (the client library retries it like
-      // UNAVAILABLE). Nothing may have streamed.
+    } else if (o.code == grpc::StatusCode::RESOURCE_EXHAUSTED ||
+               o.code == grpc::StatusCode::CANCELLED) {
+      // Refused at once by a full queue (before SIGTERM), or a call that
+      // raced with the final shutdown, which gRPC cancels before the service
+      // has seen it (the client library retries it like UNAVAILABLE):
+      // nothing streamed.
       EXPECT_EQ(o.levels, 0) << o.message;
       EXPECT_EQ(o.summary_levels, -1) << o.message;
     } else {
