@@ -237,19 +237,19 @@ bool FastMarcher::MarchUntil(double limit, const StopRequested& stop) {
 double FastMarcher::AxisSolution(uint32_t node, uint32_t i, uint32_t j) const {
   const uint32_t w = grid_.width;
   const double we =
-      std::min(i > 0 ? AliveValue(node - 1) : kInf, i + 1 < w ? AliveValue(node + 1) : kInf);
-  const double sn = std::min(j > 0 ? AliveValue(node - w) : kInf,
-                             j + 1 < grid_.height ? AliveValue(node + w) : kInf);
+      std::min(i > 0 ? StencilValue(node - 1) : kInf, i + 1 < w ? StencilValue(node + 1) : kInf);
+  const double sn = std::min(j > 0 ? StencilValue(node - w) : kInf,
+                             j + 1 < grid_.height ? StencilValue(node + w) : kInf);
   return SolveTwoSided(we, sn, grid_.h);
 }
 
 double FastMarcher::DiagonalSolution(uint32_t node, uint32_t i, uint32_t j) const {
   const uint32_t w = grid_.width;
   const bool has_w = i > 0, has_e = i + 1 < w, has_s = j > 0, has_n = j + 1 < grid_.height;
-  const double sw_ne = std::min(has_w && has_s ? AliveValue(node - w - 1) : kInf,
-                                has_e && has_n ? AliveValue(node + w + 1) : kInf);
-  const double se_nw = std::min(has_e && has_s ? AliveValue(node - w + 1) : kInf,
-                                has_w && has_n ? AliveValue(node + w - 1) : kInf);
+  const double sw_ne = std::min(has_w && has_s ? StencilValue(node - w - 1) : kInf,
+                                has_e && has_n ? StencilValue(node + w + 1) : kInf);
+  const double se_nw = std::min(has_e && has_s ? StencilValue(node - w + 1) : kInf,
+                                has_w && has_n ? StencilValue(node + w - 1) : kInf);
   return SolveTwoSided(sw_ne, se_nw, std::sqrt(2.0) * grid_.h);
 }
 
@@ -376,16 +376,16 @@ void FastMarcher::ExpandInterior(uint32_t node, uint32_t i, uint32_t j) {
   }
   const double h = grid_.h;
   const double diagonal_h = std::sqrt(2.0) * h;
-  auto alive = [this](uint32_t n) { return state_[n] == kAlive ? value_[n] : kInf; };
+  auto in = [this](uint32_t n) { return StencilValue(n); };
   auto axis = [&](uint32_t n) {
     return SolveTwoSided(
-        std::min(alive(n - 1), alive(n + 1)),
-        std::min(alive(static_cast<uint32_t>(n - w)), alive(static_cast<uint32_t>(n + w))), h);
+        std::min(in(n - 1), in(n + 1)),
+        std::min(in(static_cast<uint32_t>(n - w)), in(static_cast<uint32_t>(n + w))), h);
   };
   auto diagonal = [&](uint32_t n) {
     return SolveTwoSided(
-        std::min(alive(static_cast<uint32_t>(n - w - 1)), alive(static_cast<uint32_t>(n + w + 1))),
-        std::min(alive(static_cast<uint32_t>(n - w + 1)), alive(static_cast<uint32_t>(n + w - 1))),
+        std::min(in(static_cast<uint32_t>(n - w - 1)), in(static_cast<uint32_t>(n + w + 1))),
+        std::min(in(static_cast<uint32_t>(n - w + 1)), in(static_cast<uint32_t>(n + w - 1))),
         diagonal_h);
   };
   const bool multi = scheme_ == Scheme::kMultiStencil;

@@ -15,7 +15,8 @@
 // (phi +inf) until the march ends and makes every Far node kUnreached, or
 // until MarkOutside() marks them on request.
 //
-// The update of a Trial node n with spacing h, from its Alive neighbours:
+// The update of a Trial node n with spacing h, from its neighbours' values
+// (kAxis and kMultiStencil: see "Inputs" below for which values):
 //   kAxis (Eq. 4):      a = min(W, E), b = min(S, N);
 //                       (T - a)^2 + (T - b)^2 = h^2 with T >= max(a, b), or
 //                       T = min(a, b) + h when |a - b| >= h (one-sided).
@@ -28,6 +29,20 @@
 //                       minimised over m (closest-point propagation, Tsai 2002).
 //                       T is then the distance to an actual boundary point,
 //                       never below the true distance.
+//
+// Inputs. kAxis and kMultiStencil read a neighbour's value when it is Alive
+// (final) or Trial (tentative); Far and outside neighbours read +inf.
+// Sethian reads Alive neighbours only. Reading Trial ones too is sound
+// because T is nondecreasing in a and b and a two-sided T is >= max(a, b): a
+// Trial value enters a stencil only when it is below T, it is never below
+// its node's final value, so T is still never below the discrete solution,
+// and it is never above what the same stencil gives from its Alive
+// neighbours alone. What it saves is the second solve and push of most
+// nodes: a node's first solve already sees the Trial neighbour that would
+// otherwise lower it a moment later (kAxis: 2.0 pushes per marched node
+// -> 1.0 on the point source, 1.14 -> 1.00 on Fig. 10). The values still
+// solve the discrete equations to rounding (fast_marcher_test.cc,
+// ValuesSolveTheDiscreteEquations).
 //
 // Order. The band is an untidy bucket queue (internal/band_queue.h): buckets
 // of width h/16 in increasing order, first in first out within a bucket, so a
@@ -42,7 +57,9 @@
 // Work. When node m becomes Alive, a neighbour n re-solves only the stencil m
 // belongs to (n's first update solves both, so that seeds, which never
 // expand, are seen): the other stencil's Alive set has not changed since n
-// last solved it, and n's tentative value already holds that solution.
+// last solved it, and n's tentative value already holds that solution (its
+// Trial values may have dropped since; they are re-read when those nodes
+// become Alive, which re-solves that stencil).
 // kExact measures the distance to f(m) only when n does not carry f(m)
 // already. Memory: 9 bytes per node (a double and a state byte), 13 for
 // kExact (plus a feature index), 17 when the boundary has Bézier spans (plus
@@ -192,9 +209,14 @@ class FastMarcher {
   void Prefetch(uint32_t node) const;
   // Expand updates the neighbours of `node`, which has just become Alive.
   void Expand(uint32_t node);
-  // AliveValue returns phi of an Alive node, +inf for any other.
-  double AliveValue(uint32_t node) const {
-    return state_[node] == kAlive ? value_[node] : std::numeric_limits<double>::infinity();
+  // StencilValue returns what a stencil reads at `node` (see "Inputs"
+  // above): its value when it is Trial or Alive, +inf when it is Far or
+  // outside. The state is tested first so that the value of a Far node, a
+  // line the front has not reached and likely not in cache, is not loaded.
+  double StencilValue(uint32_t node) const {
+    return static_cast<uint8_t>(state_[node] - kTrial) <= kAlive - kTrial
+               ? value_[node]
+               : std::numeric_limits<double>::infinity();
   }
   // AxisSolution and DiagonalSolution solve one stencil at node (i, j).
   double AxisSolution(uint32_t node, uint32_t i, uint32_t j) const;

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -83,6 +84,87 @@ TEST(FastMarcherTest, ValuesNeverBelowTheExactDistance) {
     for (uint32_t n = 0; n < g.node_count(); ++n) {
       ASSERT_GE(marcher.values()[n], Distance(g.PositionOf(n), source) - 1e-12)
           << SchemeName(scheme) << " node " << n;
+    }
+  }
+}
+
+// DiscreteSolution solves the scheme's upwind equations (Eq. 4, and Eq. 5
+// for kMultiStencil) on the marcher's grid by Gauss-Seidel sweeps in the
+// four diagonal orders (fast sweeping, Zhao 2005) from the same seeds, until
+// a round of sweeps changes no node by more than 1e-13 (at most 200 rounds).
+// It shares no code with FastMarcher beyond the grid.
+std::vector<double> DiscreteSolution(const Grid& g, Scheme scheme, Vec2 source) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  std::vector<double> u(g.node_count(), kInf);
+  std::vector<bool> seed(g.node_count(), false);
+  const auto ci = static_cast<uint32_t>(std::floor((source.x - g.origin.x) / g.h + 1e-9));
+  const auto cj = static_cast<uint32_t>(std::floor((source.y - g.origin.y) / g.h + 1e-9));
+  for (uint32_t j = cj; j <= cj + 1; ++j) {
+    for (uint32_t i = ci; i <= ci + 1; ++i) {
+      u[g.Index(i, j)] = Distance(g.Position(i, j), source);
+      seed[g.Index(i, j)] = true;
+    }
+  }
+  auto at = [&](int64_t i, int64_t j) {
+    if (i < 0 || j < 0 || i >= g.width || j >= g.height) return kInf;
+    return u[g.Index(static_cast<uint32_t>(i), static_cast<uint32_t>(j))];
+  };
+  auto solve = [](double a, double b, double hh) {
+    if (a > b) std::swap(a, b);
+    if (a == kInf) return kInf;
+    if (b - a >= hh) return a + hh;
+    return 0.5 * (a + b + std::sqrt(2.0 * hh * hh - (b - a) * (b - a)));
+  };
+  for (int round = 0; round < 200; ++round) {
+    double change = 0.0;
+    for (int order = 0; order < 4; ++order) {
+      for (int64_t jj = 0; jj < g.height; ++jj) {
+        const int64_t j = order & 1 ? g.height - 1 - jj : jj;
+        for (int64_t ii = 0; ii < g.width; ++ii) {
+          const int64_t i = order & 2 ? g.width - 1 - ii : ii;
+          const uint32_t n = g.Index(static_cast<uint32_t>(i), static_cast<uint32_t>(j));
+          if (seed[n]) continue;
+          double t = solve(std::min(at(i - 1, j), at(i + 1, j)),
+                           std::min(at(i, j - 1), at(i, j + 1)), g.h);
+          if (scheme == Scheme::kMultiStencil) {
+            t = std::min(t,
+                         solve(std::min(at(i - 1, j - 1), at(i + 1, j + 1)),
+                               std::min(at(i + 1, j - 1), at(i - 1, j + 1)), std::sqrt(2.0) * g.h));
+          }
+          if (t < u[n]) {
+            change = std::max(change, u[n] == kInf ? kInf : u[n] - t);
+            u[n] = t;
+          }
+        }
+      }
+    }
+    if (change <= 1e-13) break;
+  }
+  return u;
+}
+
+// The march's values solve its scheme's discrete equations: they agree with
+// an independent Gauss-Seidel solution of the same equations to rounding
+// (1e-12, in the box's units), although the march reads Trial neighbours'
+// tentative values too (fast_marcher.h, "Inputs") and takes its band in the
+// untidy queue's order. The source lies off the grid's nodes at every h: a
+// seed of value 0 is a wall that never expands (NonPositiveSeedsAreNeverCrossed).
+TEST(FastMarcherTest, ValuesSolveTheDiscreteEquations) {
+  const Vec2 source{25.31, 24.63};
+  const Feature point = testing::PointSourceFeature(source);
+  for (Scheme scheme : {Scheme::kAxis, Scheme::kMultiStencil}) {
+    for (double h : {1.0, 0.5, 0.1}) {
+      FastMarcher marcher(PointSourceGrid(50.0, h), scheme, std::span<const Feature>(&point, 1));
+      SeedPointSource(marcher, source);
+      ASSERT_TRUE(marcher.MarchUntil(std::numeric_limits<double>::infinity()));
+      const std::vector<double> u = DiscreteSolution(marcher.grid(), scheme, source);
+      double worst = 0.0;
+      for (uint32_t n = 0; n < u.size(); ++n) {
+        worst = std::max(worst, std::abs(marcher.values()[n] - u[n]));
+      }
+      std::printf("%s h=%.2f: at most %.3g from the discrete solution\n", SchemeName(scheme), h,
+                  worst);
+      EXPECT_LE(worst, 1e-12) << SchemeName(scheme) << " h=" << h;
     }
   }
 }
