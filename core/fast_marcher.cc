@@ -23,9 +23,9 @@ constexpr size_t kPrefetchAhead = 8;
 constexpr uint64_t kStopPollInterval = 4096;
 
 // The queue's buckets are h/16 wide: a node becomes Alive at most h/16
-// before one of smaller value (see internal/band_queue.h), which moves the
-// point source's mean error by 0.2% of itself and its max error not at all
-// (bench/README.md). The ring covers 4h, more than the band's sqrt(2)·h.
+// before one of smaller value (see internal/band_queue.h; on the point
+// source the values still solve the discrete equations to rounding, see
+// fast_marcher_test.cc). The ring covers 4h, more than the band's sqrt(2)·h.
 constexpr double kBucketsPerCell = 16.0;
 constexpr uint32_t kRingBuckets = 64;
 

@@ -47,12 +47,14 @@
 // Order. The band is an untidy bucket queue (internal/band_queue.h): buckets
 // of width h/16 in increasing order, first in first out within a bucket, so a
 // node may become Alive up to h/16 before a Trial node of smaller value. That
-// is the only departure from Sethian's exact order; it costs the point
-// source's multi-stencil mean error 0.2% of itself (max error unchanged, see
-// bench/README.md) and nothing for kExact, whose values are distances to
-// actual boundary points whatever the order. In exchange every queue
-// operation is O(1) and the march sweeps its front in space, which is what
-// makes it fast on large grids.
+// is the only departure from Sethian's exact order. On the point source it
+// costs nothing measurable: the values still solve the discrete equations
+// to rounding (ValuesSolveTheDiscreteEquations); kExact's values are
+// distances to actual boundary points whatever the order. In exchange every
+// queue operation is O(1). A bucket's order is not spatial, though: it is
+// filled while the 16-23 buckets before it are swept, so it holds that many
+// interleaved passes over the front (README.md, Speed, on what that costs a
+// large grid).
 //
 // Work. When node m becomes Alive, a neighbour n re-solves only the stencil m
 // belongs to (n's first update solves both, so that seeds, which never

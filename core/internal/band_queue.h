@@ -8,11 +8,11 @@
 // order; within a bucket, entries come out in the order they were pushed
 // (FIFO), not sorted. Every push and pop is O(1). An entry therefore comes
 // out at most one bucket width before an entry of smaller key — the
-// "untidiness" — and nothing else is approximate. FIFO order also keeps the
-// march moving along its front in space (neighbours are pushed together and
-// come out together), which matters more to speed on large grids than the
-// pops themselves: an exact heap pops the band in an order scattered all
-// over the grid.
+// "untidiness" — and nothing else is approximate. The order within a bucket
+// is not spatial: a fast-march update lands up to a diagonal (about 23
+// buckets of h/16) ahead, so a bucket is filled by the sweeps of the buckets
+// before it, interleaved (measured on a 4001^2 point source: 87.5% of
+// consecutive pops more than 512 cells apart; README.md, Speed).
 //
 // The buckets ahead of the current one live in a ring that covers the whole
 // band (a fast-march update lands within one diagonal of the node that
