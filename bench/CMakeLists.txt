@@ -1,5 +1,5 @@
 # Benchmarks. Each prints JSON lines; bench/run.sh runs the whole suite (see
-# bench/README.md). Nothing here is installed or linked into what ships.
+# README.md, "Speed"). Nothing here is installed or linked into what ships.
 add_executable(fmm_bench fmm_bench.cc)
 target_link_libraries(fmm_bench PRIVATE pocketing_core pocketing_fixtures)
 
@@ -8,6 +8,17 @@ target_link_libraries(accuracy_bench PRIVATE pocketing_core pocketing_fixtures)
 
 add_executable(speed_bench speed_bench.cc)
 target_link_libraries(speed_bench PRIVATE pocketing_core pocketing_fixtures)
+
+# The node-layout experiment of README "Speed" (not part of the suite).
+add_executable(layout_probe layout_probe.cc)
+target_link_libraries(layout_probe PRIVATE pocketing_core)
+if(POCKETING_BUILD_TESTS)
+  foreach(rows 2 4 8)
+    add_test(NAME layout_probe_rows_${rows}_same_field
+             COMMAND layout_probe --side 101 --rows ${rows} --check)
+    set_tests_properties(layout_probe_rows_${rows}_same_field PROPERTIES LABELS bench TIMEOUT 60)
+  endforeach()
+endif()
 
 # The Clipper peer (Boost Software License), only when libpolyclipping-dev is
 # installed.
