@@ -376,17 +376,18 @@ void FastMarcher::ExpandInterior(uint32_t node, uint32_t i, uint32_t j) {
   }
   const double h = grid_.h;
   const double diagonal_h = std::sqrt(2.0) * h;
-  auto in = [this](uint32_t n) { return StencilValue(n); };
   auto axis = [&](uint32_t n) {
-    return SolveTwoSided(
-        std::min(in(n - 1), in(n + 1)),
-        std::min(in(static_cast<uint32_t>(n - w)), in(static_cast<uint32_t>(n + w))), h);
+    return SolveTwoSided(std::min(StencilValue(n - 1), StencilValue(n + 1)),
+                         std::min(StencilValue(static_cast<uint32_t>(n - w)),
+                                  StencilValue(static_cast<uint32_t>(n + w))),
+                         h);
   };
   auto diagonal = [&](uint32_t n) {
-    return SolveTwoSided(
-        std::min(in(static_cast<uint32_t>(n - w - 1)), in(static_cast<uint32_t>(n + w + 1))),
-        std::min(in(static_cast<uint32_t>(n - w + 1)), in(static_cast<uint32_t>(n + w - 1))),
-        diagonal_h);
+    return SolveTwoSided(std::min(StencilValue(static_cast<uint32_t>(n - w - 1)),
+                                  StencilValue(static_cast<uint32_t>(n + w + 1))),
+                         std::min(StencilValue(static_cast<uint32_t>(n - w + 1)),
+                                  StencilValue(static_cast<uint32_t>(n + w - 1))),
+                         diagonal_h);
   };
   const bool multi = scheme_ == Scheme::kMultiStencil;
   const int count = multi ? 8 : 4;

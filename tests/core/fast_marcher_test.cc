@@ -90,20 +90,17 @@ TEST(FastMarcherTest, ValuesNeverBelowTheExactDistance) {
 
 // DiscreteSolution solves the scheme's upwind equations (Eq. 4, and Eq. 5
 // for kMultiStencil) on the marcher's grid by Gauss-Seidel sweeps in the
-// four diagonal orders (fast sweeping, Zhao 2005) from the same seeds, until
+// four diagonal orders (fast sweeping, Zhao 2005) from the same seeds
+// (testing::PointSourceSeedNodes, as SeedPointSource), until
 // a round of sweeps changes no node by more than 1e-13 (at most 200 rounds).
 // It shares no code with FastMarcher beyond the grid.
 std::vector<double> DiscreteSolution(const Grid& g, Scheme scheme, Vec2 source) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   std::vector<double> u(g.node_count(), kInf);
   std::vector<bool> seed(g.node_count(), false);
-  const auto ci = static_cast<uint32_t>(std::floor((source.x - g.origin.x) / g.h + 1e-9));
-  const auto cj = static_cast<uint32_t>(std::floor((source.y - g.origin.y) / g.h + 1e-9));
-  for (uint32_t j = cj; j <= cj + 1; ++j) {
-    for (uint32_t i = ci; i <= ci + 1; ++i) {
-      u[g.Index(i, j)] = Distance(g.Position(i, j), source);
-      seed[g.Index(i, j)] = true;
-    }
+  for (uint32_t n : testing::PointSourceSeedNodes(g, source)) {
+    u[n] = Distance(g.PositionOf(n), source);
+    seed[n] = true;
   }
   auto at = [&](int64_t i, int64_t j) {
     if (i < 0 || j < 0 || i >= g.width || j >= g.height) return kInf;

@@ -27,16 +27,22 @@ Feature PointSourceFeature(Vec2 source) {
   return f;
 }
 
-void SeedPointSource(FastMarcher& marcher, Vec2 source) {
-  const Grid& g = marcher.grid();
+std::vector<uint32_t> PointSourceSeedNodes(const Grid& g, Vec2 source) {
   const auto ci = static_cast<uint32_t>(std::floor((source.x - g.origin.x) / g.h + 1e-9));
   const auto cj = static_cast<uint32_t>(std::floor((source.y - g.origin.y) / g.h + 1e-9));
+  std::vector<uint32_t> nodes;
   for (uint32_t dj = 0; dj <= 1; ++dj) {
     for (uint32_t di = 0; di <= 1; ++di) {
-      const uint32_t i = std::min(ci + di, g.width - 1);
-      const uint32_t j = std::min(cj + dj, g.height - 1);
-      marcher.Seed(g.Index(i, j), Distance(g.Position(i, j), source), 0, 0.0);
+      nodes.push_back(g.Index(std::min(ci + di, g.width - 1), std::min(cj + dj, g.height - 1)));
     }
+  }
+  return nodes;
+}
+
+void SeedPointSource(FastMarcher& marcher, Vec2 source) {
+  const Grid& g = marcher.grid();
+  for (uint32_t n : PointSourceSeedNodes(g, source)) {
+    marcher.Seed(n, Distance(g.PositionOf(n), source), 0, 0.0);
   }
 }
 

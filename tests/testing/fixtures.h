@@ -20,6 +20,10 @@ namespace pocketing::testing {
 // 3.4.2): nodes at multiples of h covering the box [0, side]^2.
 Grid PointSourceGrid(double side, double h);
 
+// PointSourceSeedNodes returns the nodes SeedPointSource seeds: the four
+// corners of the grid cell `source` falls in (clamped to the grid).
+std::vector<uint32_t> PointSourceSeedNodes(const Grid& grid, Vec2 source);
+
 // SeedPointSource seeds `marcher` as the paper's section 3.1 does for a point
 // source at `source`: the four corners of the cell the point falls in, each
 // with its exact distance. For Scheme::kExact the seeds carry feature 0, which
