@@ -18,7 +18,7 @@ constexpr double kMinEdgeFraction = 1e-6;
 // above the level on the grid border are then still closed.
 class PaddedField {
  public:
-  PaddedField(const Grid& grid, std::span<const double> values, double level)
+  PaddedField(const Grid& grid, NodeView<double> values, double level)
       : grid_(grid), values_(values), level_(level) {}
 
   // Value returns the value at padded node (I, J) = grid node (I - 1, J - 1),
@@ -27,7 +27,7 @@ class PaddedField {
   double Value(int64_t I, int64_t J) const {
     const int64_t i = I - 1, j = J - 1;
     if (i < 0 || j < 0 || i >= grid_.width || j >= grid_.height) return -kFar;
-    const double v = values_[j * grid_.width + i];
+    const double v = values_.at(static_cast<uint32_t>(i), static_cast<uint32_t>(j));
     if (std::isnan(v)) return -kFar;
     return std::clamp(v - level_, -kFar, kFar);
   }
@@ -49,7 +49,7 @@ class PaddedField {
   // keeps the arithmetic finite.
   static constexpr double kFar = 1e300;
   const Grid& grid_;
-  std::span<const double> values_;
+  NodeView<double> values_;
   double level_;
 };
 
@@ -263,8 +263,8 @@ class Tracer {
 
 }  // namespace
 
-std::vector<ContourLoop> TraceContours(const Grid& grid, std::span<const double> values,
-                                       double level, ContourStats* stats) {
+std::vector<ContourLoop> TraceContours(const Grid& grid, NodeView<double> values, double level,
+                                       ContourStats* stats) {
   const PaddedField field(grid, values, level);
   // Padded nodes: I in [0, width + 1], J in [0, height + 1]; padded cells
   // (I, J) for I in [0, width], J in [0, height].
@@ -284,10 +284,9 @@ std::vector<ContourLoop> TraceContours(const Grid& grid, std::span<const double>
   return tracer.Loops(nullptr);
 }
 
-std::vector<ContourLoop> TraceContoursNear(const Grid& grid, std::span<const double> values,
-                                           double level, std::span<const uint32_t> nodes,
-                                           ContourStats* stats, bool* complete,
-                                           std::vector<uint64_t>* scratch) {
+std::vector<ContourLoop> TraceContoursNear(const Grid& grid, NodeView<double> values, double level,
+                                           std::span<const uint32_t> nodes, ContourStats* stats,
+                                           bool* complete, std::vector<uint64_t>* scratch) {
   const PaddedField field(grid, values, level);
   const uint64_t cells_x = uint64_t{grid.width} + 1;
   const uint64_t cell_count = cells_x * (uint64_t{grid.height} + 1);

@@ -59,11 +59,18 @@ struct ContourStats {
   Vec2 first_saddle;
 };
 
-// TraceContours returns every loop of `values` (one per node of `grid`) at
-// `level`. Non-finite values count as far above (+inf) or far below (-inf,
-// NaN). `stats`, when given, receives what ContourStats describes.
-std::vector<ContourLoop> TraceContours(const Grid& grid, std::span<const double> values,
-                                       double level, ContourStats* stats = nullptr);
+// TraceContours returns every loop of `values` (one per node of `grid`, in
+// any NodeLayout) at `level`. Non-finite values count as far above (+inf) or
+// far below (-inf, NaN). `stats`, when given, receives what ContourStats
+// describes.
+std::vector<ContourLoop> TraceContours(const Grid& grid, NodeView<double> values, double level,
+                                       ContourStats* stats = nullptr);
+
+// TraceContours over row-major values (width·height of them).
+inline std::vector<ContourLoop> TraceContours(const Grid& grid, std::span<const double> values,
+                                              double level, ContourStats* stats = nullptr) {
+  return TraceContours(grid, NodeView<double>(values, grid), level, stats);
+}
 
 // TraceContoursNear returns what TraceContours returns (the same loops,
 // vertices and order, bit for bit) provided every cell crossing the level
@@ -78,8 +85,8 @@ std::vector<ContourLoop> TraceContours(const Grid& grid, std::span<const double>
 // (all zero between calls; it is cleared on return at a cost in proportion
 // to nodes.size()), so that repeated calls on one grid allocate and fault
 // in that memory once instead of once per call.
-std::vector<ContourLoop> TraceContoursNear(const Grid& grid, std::span<const double> values,
-                                           double level, std::span<const uint32_t> nodes,
+std::vector<ContourLoop> TraceContoursNear(const Grid& grid, NodeView<double> values, double level,
+                                           std::span<const uint32_t> nodes,
                                            ContourStats* stats = nullptr, bool* complete = nullptr,
                                            std::vector<uint64_t>* scratch = nullptr);
 

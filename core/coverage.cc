@@ -169,7 +169,7 @@ absl::StatusOr<CoverageReport> ComputeCoverage(const PocketField& field,
   if (grid.width < 2 || grid.height < 2 || !(grid.h > 0.0)) {
     return absl::InvalidArgumentError("coverage: the field has no grid");
   }
-  const std::span<const double> phi = field.values();
+  const NodeView<double> phi = field.values();
   const uint64_t n = grid.node_count();
   for (uint64_t i = 0; i < n; ++i) {
     if (phi[i] == kInf) return absl::InvalidArgumentError("coverage: the field is not solved");
@@ -202,7 +202,7 @@ absl::StatusOr<CoverageReport> ComputeCoverage(const PocketField& field,
     if (stop && (id & 1023) == 1023 && stop()) return absl::CancelledError("coverage stopped");
   }
   if (!march.MarchUntil(reach + 2.0 * h, stop)) return absl::CancelledError("coverage stopped");
-  const std::span<const double> marched = march.values();
+  const NodeView<double> marched = march.values();
 
   const internal::FeatureIndex index = BuildIndex(grid, toolpath, IndexBucket(r, grid));
   auto exact_distance = [&index](Vec2 q) { return index.Nearest(q).point.distance; };
@@ -372,7 +372,7 @@ absl::StatusOr<CoverageReport> ComputeCoverage(const PocketField& field,
 }
 
 std::vector<uint32_t> NodesByPhi(const PocketField& field) {
-  const std::span<const double> phi = field.values();
+  const NodeView<double> phi = field.values();
   std::vector<uint32_t> nodes;
   for (size_t i = 0; i < phi.size(); ++i) {
     if (phi[i] > 0.0 && std::isfinite(phi[i])) nodes.push_back(static_cast<uint32_t>(i));
@@ -387,7 +387,7 @@ std::vector<UncoveredNode> FindUncoveredNodes(const PocketField& field,
                                               std::span<const uint32_t> nodes_by_phi,
                                               std::span<const Feature> toolpath, double lo,
                                               double hi, double reach) {
-  const std::span<const double> phi = field.values();
+  const NodeView<double> phi = field.values();
   const Grid& grid = field.grid();
   const auto first = std::lower_bound(nodes_by_phi.begin(), nodes_by_phi.end(), lo,
                                       [&phi](uint32_t node, double v) { return phi[node] < v; });

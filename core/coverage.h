@@ -91,10 +91,10 @@ class PocketField {
   const Boundary& boundary() const { return *boundary_; }
   const Grid& grid() const { return marcher_.grid(); }
   // values returns phi per node (kUnreached outside the region).
-  std::span<const double> values() const { return marcher_.values(); }
+  NodeView<double> values() const { return marcher_.values(); }
   // features and feature_params are the marcher's (FastMarcher::features()).
-  std::span<const uint32_t> features() const { return marcher_.features(); }
-  std::span<const float> feature_params() const { return marcher_.feature_params(); }
+  NodeView<uint32_t> features() const { return marcher_.features(); }
+  NodeView<float> feature_params() const { return marcher_.feature_params(); }
   // max_value returns the largest phi of any node.
   double max_value() const { return marcher_.max_value(); }
 

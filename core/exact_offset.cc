@@ -69,7 +69,7 @@ namespace {
 
 // ParamAt returns the marcher's closest-point parameter of `node`, or 0 when
 // the marcher keeps none (no Bézier feature: lines and arcs need no seed).
-float ParamAt(std::span<const float> node_params, uint32_t node) {
+float ParamAt(NodeView<float> node_params, uint32_t node) {
   return node_params.empty() ? 0.0f : node_params[node];
 }
 
@@ -253,8 +253,8 @@ class Projection {
   // last level near a maximum of the distance, smaller than a cell): its
   // corners are the valid pairwise intersections of the offsets of the
   // elements near it, in order around it, and its pieces run between them.
-  bool EmitSmallLoop(const ContourLoop& loop, std::span<const uint32_t> node_features,
-                     std::span<const float> node_params, Contour* out) const {
+  bool EmitSmallLoop(const ContourLoop& loop, NodeView<uint32_t> node_features,
+                     NodeView<float> node_params, Contour* out) const {
     struct Candidate {
       Element e;
       double t;
@@ -772,8 +772,8 @@ class Projection {
 }  // namespace
 
 Contour OffsetProjector::Project(const ContourLoop& loop, double level,
-                                 std::span<const uint32_t> node_features,
-                                 std::span<const float> node_params, ProjectionStats* stats) const {
+                                 NodeView<uint32_t> node_features, NodeView<float> node_params,
+                                 ProjectionStats* stats) const {
   ProjectionStats local;
   if (!stats) stats = &local;
   Projection proj(boundary_, corner_at_start_, level, h_, tolerance_, scale_);

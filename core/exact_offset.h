@@ -67,8 +67,8 @@ class OffsetProjector {
   // when the boundary has no Bézier feature, which need none). The contour has
   // points and segments (lines, arcs, polylines for spline offsets), in the
   // loop's orientation; no points when nothing could be projected.
-  Contour Project(const ContourLoop& loop, double level, std::span<const uint32_t> node_features,
-                  std::span<const float> node_params, ProjectionStats* stats) const;
+  Contour Project(const ContourLoop& loop, double level, NodeView<uint32_t> node_features,
+                  NodeView<float> node_params, ProjectionStats* stats) const;
 
  private:
   const Boundary& boundary_;

@@ -60,12 +60,14 @@ constexpr int kDj[8] = {0, 0, -1, 1, -1, -1, 1, 1};
 
 FastMarcher::FastMarcher(const Grid& grid, Scheme scheme, std::span<const Feature> features)
     : grid_(grid),
+      layout_(NodeLayout::Grouped(grid)),
+      group_step_(NodeLayout::kGroupRows * grid.width - (NodeLayout::kGroupRows - 1)),
       scheme_(scheme),
       boundary_features_(features),
       inv_width_(grid.width > 0 ? 1.0 / grid.width : 0.0),
       bucket_width_(grid.h > 0.0 && std::isfinite(grid.h) ? grid.h / kBucketsPerCell : 1.0),
       queue_(bucket_width_, kRingBuckets, BucketReserve(grid)) {
-  const uint64_t n = grid_.node_count();
+  const uint64_t n = layout_.slot_count();
   value_ = internal::NodeArray<double>(n);
   state_ = internal::NodeArray<uint8_t>(n);  // zero: kFar
   if (scheme_ == Scheme::kExact) {
@@ -108,19 +110,37 @@ FastMarcher::FastMarcher(const Grid& grid, Scheme scheme, std::span<const Featur
 }
 
 void FastMarcher::Seed(uint32_t node, double value, uint32_t feature, double t) {
-  if (state_[node] == kAlive && std::abs(value_[node]) <= std::abs(value)) return;
-  if (state_[node] != kAlive) seeds_.push_back(node);
-  if (value < 0.0) negative_seeds_.push_back(node);
-  state_[node] = kAlive;
-  value_[node] = value;
+  const uint32_t slot = static_cast<uint32_t>(layout_.SlotOf(node));
+  if (state_[slot] == kAlive && std::abs(value_[slot]) <= std::abs(value)) return;
+  if (state_[slot] != kAlive) seeds_.push_back(slot);
+  if (value < 0.0) negative_seeds_.push_back(slot);
+  state_[slot] = kAlive;
+  value_[slot] = value;
   if (scheme_ == Scheme::kExact) {
-    feature_[node] = feature;
-    if (keep_params_) feature_t_[node] = static_cast<float>(t);
+    feature_[slot] = feature;
+    if (keep_params_) feature_t_[slot] = static_cast<float>(t);
   }
+}
+
+void FastMarcher::Split(uint32_t slot, uint32_t* i, uint32_t* j) const {
+  // slot = 8·(g·width + i) + r for node (i, 8g + r). q / width through the
+  // reciprocal (exact after the correction: the product is within one of
+  // the quotient), cheaper than a division.
+  const uint32_t q = slot >> 3;
+  const uint32_t w = grid_.width;
+  uint32_t g = static_cast<uint32_t>(static_cast<double>(q) * inv_width_);
+  if (uint64_t{g} * w > q) {
+    --g;
+  } else if (uint64_t{g + 1} * w <= q) {
+    ++g;
+  }
+  *i = q - g * w;
+  *j = g * NodeLayout::kGroupRows + (slot & (NodeLayout::kGroupRows - 1));
 }
 
 FastMarcher::BandWriter FastMarcher::band_writer() {
   BandWriter writer;
+  writer.layout_ = layout_;
   writer.value_ = value_.data();
   writer.state_ = state_.data();
   writer.feature_ = feature_.data();
@@ -130,6 +150,8 @@ FastMarcher::BandWriter FastMarcher::band_writer() {
 
 void FastMarcher::AddBandSeeds(std::vector<uint32_t> expand, std::vector<uint32_t> negative,
                                double largest) {
+  for (uint32_t& node : expand) node = static_cast<uint32_t>(layout_.SlotOf(node));
+  for (uint32_t& node : negative) node = static_cast<uint32_t>(layout_.SlotOf(node));
   if (seeds_.empty()) {
     seeds_ = std::move(expand);
   } else {
@@ -145,10 +167,12 @@ void FastMarcher::AddBandSeeds(std::vector<uint32_t> expand, std::vector<uint32_
 
 void FastMarcher::Start() {
   started_ = true;
-  for (uint32_t node : seeds_) {
-    if (value_[node] > 0.0) {
-      max_value_ = std::max(max_value_, value_[node]);
-      Expand(node);
+  for (uint32_t slot : seeds_) {
+    if (value_[slot] > 0.0) {
+      max_value_ = std::max(max_value_, value_[slot]);
+      uint32_t i, j;
+      Split(slot, &i, &j);
+      Expand(slot, i, j);
     }
   }
   seeds_.clear();
@@ -165,16 +189,16 @@ void FastMarcher::MarkOutside() {
   const uint32_t w = grid_.width;
   const uint32_t hgt = grid_.height;
   std::vector<uint32_t> stack;
-  auto visit = [&](uint32_t node) {
-    const uint32_t i = node % w;
-    const uint32_t j = node / w;
+  auto visit = [&](uint32_t slot) {
+    uint32_t i, j;
+    Split(slot, &i, &j);
     for (int dj = -1; dj <= 1; ++dj) {
       for (int di = -1; di <= 1; ++di) {
         if ((di == 0 && dj == 0) || (di < 0 && i == 0) || (dj < 0 && j == 0) ||
             (di > 0 && i + 1 == w) || (dj > 0 && j + 1 == hgt)) {
           continue;
         }
-        const uint32_t n = node + dj * static_cast<int64_t>(w) + di;
+        const uint32_t n = SlotAt(i + di, j + dj);
         if (state_[n] != kFar) continue;
         state_[n] = kOutside;
         value_[n] = kUnreached;
@@ -183,11 +207,11 @@ void FastMarcher::MarkOutside() {
       }
     }
   };
-  for (uint32_t node : negative_seeds_) visit(node);
+  for (uint32_t slot : negative_seeds_) visit(slot);
   while (!stack.empty()) {
-    const uint32_t node = stack.back();
+    const uint32_t slot = stack.back();
     stack.pop_back();
-    visit(node);
+    visit(slot);
   }
 }
 
@@ -197,17 +221,21 @@ bool FastMarcher::MarchUntil(double limit, const StopRequested& stop) {
   if (!started_) Start();
   uint64_t since_poll = 0;
   bool stopped = false;
-  uint32_t node;
-  while (queue_.Next(limit, value_.data(), &node)) {
+  uint32_t slot;
+  while (queue_.Next(limit, value_.data(), &slot)) {
     if (const uint32_t* ahead = queue_.Ahead(kPrefetchAhead)) Prefetch(*ahead);
     // The second entry of a node pushed twice comes out after it is Alive.
-    if (state_[node] != kTrial) continue;
-    const double value = value_[node];
-    state_[node] = kAlive;
+    if (state_[slot] != kTrial) continue;
+    const double value = value_[slot];
+    state_[slot] = kAlive;
     ++marched_;
     max_value_ = std::max(max_value_, value);
-    if (alive_log_ != nullptr && value >= alive_log_from_) alive_log_->push_back(node);
-    Expand(node);
+    uint32_t i, j;
+    Split(slot, &i, &j);
+    if (alive_log_ != nullptr && value >= alive_log_from_) {
+      alive_log_->push_back(j * grid_.width + i);
+    }
+    Expand(slot, i, j);
     if (++since_poll == kStopPollInterval) {
       since_poll = 0;
       if (stop && stop()) {
@@ -224,7 +252,7 @@ bool FastMarcher::MarchUntil(double limit, const StopRequested& stop) {
     finalized_ = true;
     queue_ = internal::BandQueue(bucket_width_, kRingBuckets);
     negative_seeds_ = {};
-    const uint64_t n = grid_.node_count();
+    const uint64_t n = layout_.slot_count();  // padding slots too: harmless
     for (uint64_t i = 0; i < n; ++i) {
       if (state_[i] != kFar) continue;
       value_[i] = kUnreached;
@@ -234,34 +262,34 @@ bool FastMarcher::MarchUntil(double limit, const StopRequested& stop) {
   return true;
 }
 
-double FastMarcher::AxisSolution(uint32_t node, uint32_t i, uint32_t j) const {
+double FastMarcher::AxisSolution(uint32_t i, uint32_t j) const {
   const uint32_t w = grid_.width;
-  const double we =
-      std::min(i > 0 ? StencilValue(node - 1) : kInf, i + 1 < w ? StencilValue(node + 1) : kInf);
-  const double sn = std::min(j > 0 ? StencilValue(node - w) : kInf,
-                             j + 1 < grid_.height ? StencilValue(node + w) : kInf);
+  const double we = std::min(i > 0 ? StencilValue(SlotAt(i - 1, j)) : kInf,
+                             i + 1 < w ? StencilValue(SlotAt(i + 1, j)) : kInf);
+  const double sn = std::min(j > 0 ? StencilValue(SlotAt(i, j - 1)) : kInf,
+                             j + 1 < grid_.height ? StencilValue(SlotAt(i, j + 1)) : kInf);
   return SolveTwoSided(we, sn, grid_.h);
 }
 
-double FastMarcher::DiagonalSolution(uint32_t node, uint32_t i, uint32_t j) const {
+double FastMarcher::DiagonalSolution(uint32_t i, uint32_t j) const {
   const uint32_t w = grid_.width;
   const bool has_w = i > 0, has_e = i + 1 < w, has_s = j > 0, has_n = j + 1 < grid_.height;
-  const double sw_ne = std::min(has_w && has_s ? StencilValue(node - w - 1) : kInf,
-                                has_e && has_n ? StencilValue(node + w + 1) : kInf);
-  const double se_nw = std::min(has_e && has_s ? StencilValue(node - w + 1) : kInf,
-                                has_w && has_n ? StencilValue(node + w - 1) : kInf);
+  const double sw_ne = std::min(has_w && has_s ? StencilValue(SlotAt(i - 1, j - 1)) : kInf,
+                                has_e && has_n ? StencilValue(SlotAt(i + 1, j + 1)) : kInf);
+  const double se_nw = std::min(has_e && has_s ? StencilValue(SlotAt(i + 1, j - 1)) : kInf,
+                                has_w && has_n ? StencilValue(SlotAt(i - 1, j + 1)) : kInf);
   return SolveTwoSided(sw_ne, se_nw, std::sqrt(2.0) * grid_.h);
 }
 
-void FastMarcher::Prefetch(uint32_t node) const {
-  // The rows above and below: each holds three of the eight neighbours (a
-  // cache line holds 8 values, 64 states, 16 features), the node's own row
-  // is usually warm from the entries before it. Prefetches never fault, so
-  // an index off the grid is harmless; it is clamped only to stay within
-  // the arrays' mappings.
-  const uint64_t w = grid_.width;
-  const uint64_t below = node >= w ? node - w : node;
-  const uint64_t above = node + w < value_.size() ? node + w : node;
+void FastMarcher::Prefetch(uint32_t slot) const {
+  // The lines of the nodes below and above (each a corner of three of the
+  // eight neighbours' stencils); in the grouped layout they are the slot's
+  // own line except at a group's first and last row. Prefetches never
+  // fault, so a slot off the grid is harmless; it is clamped only to stay
+  // within the arrays' mappings.
+  const uint32_t r = slot & (NodeLayout::kGroupRows - 1);
+  const uint64_t below = slot >= Down(r) ? slot - Down(r) : slot;
+  const uint64_t above = slot + Up(r) < value_.size() ? slot + Up(r) : slot;
   __builtin_prefetch(&state_[below]);
   __builtin_prefetch(&state_[above]);
   __builtin_prefetch(&value_[below]);
@@ -272,70 +300,63 @@ void FastMarcher::Prefetch(uint32_t node) const {
   }
 }
 
-void FastMarcher::Expand(uint32_t node) {
+void FastMarcher::Expand(uint32_t slot, uint32_t i, uint32_t j) {
   const uint32_t w = grid_.width;
-  // node / w through the reciprocal (exact after the correction: the
-  // product is within one of the quotient), cheaper than a division.
-  uint32_t j = static_cast<uint32_t>(static_cast<double>(node) * inv_width_);
-  if (uint64_t{j} * w > node) {
-    --j;
-  } else if (uint64_t{j + 1} * w <= node) {
-    ++j;
-  }
-  const uint32_t i = node - j * w;
   // Two nodes from the border, every neighbour's own stencil is on the grid.
   if (i - 2u < w - 4u && j - 2u < grid_.height - 4u) {
-    ExpandInterior(node, i, j);
+    ExpandInterior(slot, i, j);
     return;
   }
   const bool has_w = i > 0, has_e = i + 1 < w, has_s = j > 0, has_n = j + 1 < grid_.height;
   // Neighbours in a fixed order: W, E, S, N, then SW, SE, NW, NE.
   struct Neighbour {
-    uint32_t node, i, j;
+    uint32_t i, j;
   };
   Neighbour nb[8];
   int axis = 0;
-  if (has_w) nb[axis++] = {node - 1, i - 1, j};
-  if (has_e) nb[axis++] = {node + 1, i + 1, j};
-  if (has_s) nb[axis++] = {node - w, i, j - 1};
-  if (has_n) nb[axis++] = {node + w, i, j + 1};
+  if (has_w) nb[axis++] = {i - 1, j};
+  if (has_e) nb[axis++] = {i + 1, j};
+  if (has_s) nb[axis++] = {i, j - 1};
+  if (has_n) nb[axis++] = {i, j + 1};
   int count = axis;
   if (scheme_ != Scheme::kAxis) {
-    if (has_w && has_s) nb[count++] = {node - w - 1, i - 1, j - 1};
-    if (has_e && has_s) nb[count++] = {node - w + 1, i + 1, j - 1};
-    if (has_w && has_n) nb[count++] = {node + w - 1, i - 1, j + 1};
-    if (has_e && has_n) nb[count++] = {node + w + 1, i + 1, j + 1};
+    if (has_w && has_s) nb[count++] = {i - 1, j - 1};
+    if (has_e && has_s) nb[count++] = {i + 1, j - 1};
+    if (has_w && has_n) nb[count++] = {i - 1, j + 1};
+    if (has_e && has_n) nb[count++] = {i + 1, j + 1};
   }
   if (scheme_ == Scheme::kExact) {
-    const uint32_t f = feature_[node];
+    const uint32_t f = feature_[slot];
     if (f == kNoFeature) return;
     for (int k = 0; k < count; ++k) {
       const Neighbour& n = nb[k];
+      const uint32_t to = SlotAt(n.i, n.j);
       // A neighbour that carries f already has its distance to f.
-      const uint8_t state = state_[n.node];
-      if (state >= kAlive || (state == kTrial && feature_[n.node] == f)) continue;
-      ExactUpdate(node, n.node, n.i, n.j, state);
+      const uint8_t state = state_[to];
+      if (state >= kAlive || (state == kTrial && feature_[to] == f)) continue;
+      ExactUpdate(slot, to, n.i, n.j, state);
     }
     return;
   }
   const bool multi = scheme_ == Scheme::kMultiStencil;
   for (int k = 0; k < count; ++k) {
     const Neighbour& n = nb[k];
-    const uint8_t state = state_[n.node];
+    const uint32_t to = SlotAt(n.i, n.j);
+    const uint8_t state = state_[to];
     if (state >= kAlive) continue;  // Alive or outside
-    // Only the stencil `node` belongs to has changed, unless n has never
+    // Only the stencil `slot` belongs to has changed, unless n has never
     // been solved (its first solution must see every Alive neighbour,
     // seeds that never expand included).
     const bool first = state == kFar;
     double t;
     if (k < axis) {
-      t = AxisSolution(n.node, n.i, n.j);
-      if (multi && first) t = std::min(t, DiagonalSolution(n.node, n.i, n.j));
+      t = AxisSolution(n.i, n.j);
+      if (multi && first) t = std::min(t, DiagonalSolution(n.i, n.j));
     } else {
-      const double diagonal = DiagonalSolution(n.node, n.i, n.j);
-      t = first ? std::min(AxisSolution(n.node, n.i, n.j), diagonal) : diagonal;
+      const double diagonal = DiagonalSolution(n.i, n.j);
+      t = first ? std::min(AxisSolution(n.i, n.j), diagonal) : diagonal;
     }
-    Offer(n.node, t);
+    Offer(to, t);
   }
 }
 
@@ -350,18 +371,27 @@ void FastMarcher::ExactUpdate(uint32_t from, uint32_t to, uint32_t i, uint32_t j
   }
 }
 
-void FastMarcher::ExpandInterior(uint32_t node, uint32_t i, uint32_t j) {
+void FastMarcher::ExpandInterior(uint32_t slot, uint32_t i, uint32_t j) {
   // The same updates as Expand's, in the same order, without bounds checks.
-  const int64_t w = grid_.width;
-  int64_t offset[8];
-  for (int k = 0; k < 8; ++k) offset[k] = kDj[k] * w + kDi[k];
+  // Slot arithmetic of the grouped layout: W and E are 8 slots away (one
+  // column), S and N one slot, or a group away (Down, Up) at a group's
+  // edge rows; a neighbour's own S and N depend on its row r.
+  constexpr uint32_t kRows = NodeLayout::kGroupRows;
+  constexpr uint32_t kColumn = kRows;
+  const uint32_t r = slot & (kRows - 1);
+  const uint32_t r_below = (r - 1) & (kRows - 1), r_above = (r + 1) & (kRows - 1);
+  const int64_t down = Down(r), up = Up(r);
+  const int64_t column = kColumn;
+  const int64_t offset[8] = {-column,        column,         -down,       up,
+                             -down - column, -down + column, up - column, up + column};
+  const uint32_t row[8] = {r, r, r_below, r_above, r_below, r_below, r_above, r_above};
   if (scheme_ == Scheme::kExact) {
-    const uint32_t f = feature_[node];
+    const uint32_t f = feature_[slot];
     if (f == kNoFeature) return;
     const Feature& feature = boundary_features_[f];
-    const float seed = keep_params_ ? feature_t_[node] : 0.0f;
+    const float seed = keep_params_ ? feature_t_[slot] : 0.0f;
     for (int k = 0; k < 8; ++k) {
-      const uint32_t n = static_cast<uint32_t>(node + offset[k]);
+      const uint32_t n = static_cast<uint32_t>(slot + offset[k]);
       // A neighbour that carries f already has its distance to f.
       const uint8_t state = state_[n];
       if (state >= kAlive || (state == kTrial && feature_[n] == f)) continue;
@@ -374,37 +404,48 @@ void FastMarcher::ExpandInterior(uint32_t node, uint32_t i, uint32_t j) {
     }
     return;
   }
+  if (scheme_ == Scheme::kMultiStencil) {
+    ExpandStencils<true>(slot, offset, row);
+  } else {
+    ExpandStencils<false>(slot, offset, row);
+  }
+}
+
+template <bool kMulti>
+void FastMarcher::ExpandStencils(uint32_t slot, const int64_t* offset, const uint32_t* row) {
+  // A template on the scheme, so that the neighbour loop's count is a
+  // constant and the loop unrolls.
+  constexpr uint32_t kColumn = NodeLayout::kGroupRows;
   const double h = grid_.h;
   const double diagonal_h = std::sqrt(2.0) * h;
-  auto axis = [&](uint32_t n) {
-    return SolveTwoSided(std::min(StencilValue(n - 1), StencilValue(n + 1)),
-                         std::min(StencilValue(static_cast<uint32_t>(n - w)),
-                                  StencilValue(static_cast<uint32_t>(n + w))),
-                         h);
+  // axis and diagonal solve the stencils of slot n in row rn of its group.
+  auto axis = [&](uint32_t n, uint32_t rn) {
+    const uint32_t below = n - Down(rn), above = n + Up(rn);
+    return SolveTwoSided(std::min(StencilValue(n - kColumn), StencilValue(n + kColumn)),
+                         std::min(StencilValue(below), StencilValue(above)), h);
   };
-  auto diagonal = [&](uint32_t n) {
-    return SolveTwoSided(std::min(StencilValue(static_cast<uint32_t>(n - w - 1)),
-                                  StencilValue(static_cast<uint32_t>(n + w + 1))),
-                         std::min(StencilValue(static_cast<uint32_t>(n - w + 1)),
-                                  StencilValue(static_cast<uint32_t>(n + w - 1))),
+  auto diagonal = [&](uint32_t n, uint32_t rn) {
+    const uint32_t below = n - Down(rn), above = n + Up(rn);
+    return SolveTwoSided(std::min(StencilValue(below - kColumn), StencilValue(above + kColumn)),
+                         std::min(StencilValue(below + kColumn), StencilValue(above - kColumn)),
                          diagonal_h);
   };
-  const bool multi = scheme_ == Scheme::kMultiStencil;
-  const int count = multi ? 8 : 4;
-  for (int k = 0; k < count; ++k) {
-    const uint32_t n = static_cast<uint32_t>(node + offset[k]);
+  constexpr int kCount = kMulti ? 8 : 4;
+#pragma GCC unroll 8
+  for (int k = 0; k < kCount; ++k) {
+    const uint32_t n = static_cast<uint32_t>(slot + offset[k]);
     const uint8_t state = state_[n];
     if (state >= kAlive) continue;  // Alive or outside
-    // As in Expand: only the stencil `node` belongs to has changed, unless n
+    // As in Expand: only the stencil `slot` belongs to has changed, unless n
     // has never been solved.
     const bool first = state == kFar;
     double t;
     if (k < 4) {
-      t = axis(n);
-      if (multi && first) t = std::min(t, diagonal(n));
+      t = axis(n, row[k]);
+      if (kMulti && first) t = std::min(t, diagonal(n, row[k]));
     } else {
-      const double d = diagonal(n);
-      t = first ? std::min(axis(n), d) : d;
+      const double d = diagonal(n, row[k]);
+      t = first ? std::min(axis(n, row[k]), d) : d;
     }
     Offer(n, t);
   }

@@ -66,6 +66,18 @@
 // already. Memory: 9 bytes per node (a double and a state byte), 13 for
 // kExact (plus a feature index), 17 when the boundary has Bézier spans (plus
 // a float parameter, their Newton seed), and the band.
+//
+// Layout. The per-node arrays are stored in groups of eight rows
+// (NodeLayout::Grouped, grid.h), not row-major. The queue's order is not
+// spatial: consecutive pops are mostly far apart (on a 4001^2 point source,
+// 87.5% of them more than 512 cells), so each pop reads lines of its own.
+// Row-major, the neighbours above and below are a row away, three lines per
+// pop that on a large grid have left the cache since the front last passed.
+// Grouped, they are mostly in the node's own line of values (one column of
+// 8 rows) and state (8 columns of 8 rows), so a pop reads fewer, and the
+// march's time per node stops growing with the grid (README.md, Speed). The
+// arithmetic and its order are the same as row-major, so the values are too.
+// Callers see only node indices and NodeViews; slots stay inside.
 
 #ifndef POCKETING_CORE_FAST_MARCHER_H_
 #define POCKETING_CORE_FAST_MARCHER_H_
@@ -102,6 +114,9 @@ class FastMarcher {
   FastMarcher(const FastMarcher&) = delete;
   FastMarcher& operator=(const FastMarcher&) = delete;
 
+  // FastMarcher needs NodeLayout::Grouped(grid).slot_count() <= 2^32 (node
+  // indices are 32-bit); GenerateToolpath refuses larger grids.
+
   // Seed makes `node` Alive with phi = value. For kExact, `feature` and `t`
   // are the closest boundary point's feature and parameter. Seeding the same
   // node twice keeps the smaller |value|. Call before the first MarchUntil.
@@ -115,15 +130,18 @@ class FastMarcher {
   // marcher only learns which written nodes to expand from AddBandSeeds.
   class BandWriter {
    public:
-    void Put(uint32_t node, double value, uint32_t feature, double t) const {
-      value_[node] = value;
-      state_[node] = kAlive;
-      feature_[node] = feature;
-      if (param_ != nullptr) param_[node] = static_cast<float>(t);
+    // Put writes node (i, j).
+    void Put(uint32_t i, uint32_t j, double value, uint32_t feature, double t) const {
+      const uint64_t slot = layout_.Slot(i, j);
+      value_[slot] = value;
+      state_[slot] = kAlive;
+      feature_[slot] = feature;
+      if (param_ != nullptr) param_[slot] = static_cast<float>(t);
     }
 
    private:
     friend class FastMarcher;
+    NodeLayout layout_;
     double* value_ = nullptr;
     uint8_t* state_ = nullptr;
     uint32_t* feature_ = nullptr;
@@ -160,7 +178,7 @@ class FastMarcher {
 
   // reached reports whether the march has come to `node` yet: a seed, a
   // Trial or an Alive node, or one marked outside.
-  bool reached(uint32_t node) const { return state_[node] != kFar; }
+  bool reached(uint32_t node) const { return state_[layout_.SlotOf(node)] != kFar; }
 
   // done reports whether every reachable node is Alive.
   bool done() const { return finalized_; }
@@ -178,7 +196,7 @@ class FastMarcher {
   // values returns phi per node: final for Alive nodes, the tentative value
   // for Trial nodes, +inf for Far ones; once done(), kUnreached wherever the
   // march never came.
-  std::span<const double> values() const { return value_.span(); }
+  NodeView<double> values() const { return {value_.data(), layout_}; }
 
   // features and feature_params return, per node, the boundary feature that
   // gave its value and that feature's parameter of the closest point (kExact
@@ -188,8 +206,8 @@ class FastMarcher {
   // They are kept only when some feature is a Bézier span: closest points on
   // lines and arcs are closed form and ignore the seed, so without Bézier
   // spans feature_params() is empty and the march saves 4 bytes per node.
-  std::span<const uint32_t> features() const { return feature_.span(); }
-  std::span<const float> feature_params() const { return feature_t_.span(); }
+  NodeView<uint32_t> features() const { return {feature_.data(), layout_}; }
+  NodeView<float> feature_params() const { return {feature_t_.data(), layout_}; }
 
   // MemoryBytes returns the bytes the marcher holds (arrays and queue).
   uint64_t MemoryBytes() const;
@@ -206,37 +224,56 @@ class FastMarcher {
  private:
   enum State : uint8_t { kFar = 0, kTrial = 1, kAlive = 2, kOutside = 3 };
 
+  // Inside the marcher a node is known by its slot (where NodeLayout::
+  // Grouped stores it), not its index; these convert.
+  uint32_t SlotAt(uint32_t i, uint32_t j) const {
+    return static_cast<uint32_t>(layout_.Slot(i, j));
+  }
+  void Split(uint32_t slot, uint32_t* i, uint32_t* j) const;
+  // The offsets from a slot in row r of its group (r = slot mod 8) to the
+  // node below and above: within the group the next slot, across groups
+  // the next group's (8·width - 7 slots on).
+  uint32_t Down(uint32_t r) const { return r == 0 ? group_step_ : 1; }
+  uint32_t Up(uint32_t r) const { return r == NodeLayout::kGroupRows - 1 ? group_step_ : 1; }
+
   void Start();
-  // Prefetch asks the memory system for the rows around `node`.
-  void Prefetch(uint32_t node) const;
-  // Expand updates the neighbours of `node`, which has just become Alive.
-  void Expand(uint32_t node);
-  // StencilValue returns what a stencil reads at `node` (see "Inputs"
+  // Prefetch asks the memory system for the lines around `slot`.
+  void Prefetch(uint32_t slot) const;
+  // Expand updates the neighbours of `slot`, node (i, j), which has just
+  // become Alive.
+  void Expand(uint32_t slot, uint32_t i, uint32_t j);
+  // StencilValue returns what a stencil reads at `slot` (see "Inputs"
   // above): its value when it is Trial or Alive, +inf when it is Far or
   // outside. The state is tested first so that the value of a Far node, a
   // line the front has not reached and likely not in cache, is not loaded.
-  double StencilValue(uint32_t node) const {
-    return static_cast<uint8_t>(state_[node] - kTrial) <= kAlive - kTrial
-               ? value_[node]
+  double StencilValue(uint32_t slot) const {
+    return static_cast<uint8_t>(state_[slot] - kTrial) <= kAlive - kTrial
+               ? value_[slot]
                : std::numeric_limits<double>::infinity();
   }
   // AxisSolution and DiagonalSolution solve one stencil at node (i, j).
-  double AxisSolution(uint32_t node, uint32_t i, uint32_t j) const;
-  double DiagonalSolution(uint32_t node, uint32_t i, uint32_t j) const;
+  double AxisSolution(uint32_t i, uint32_t j) const;
+  double DiagonalSolution(uint32_t i, uint32_t j) const;
   // Offer lowers the tentative value of a not-yet-Alive node to t when t is
   // smaller, queueing it.
-  void Offer(uint32_t node, double t) {
-    if (!(t < value_[node])) return;  // +inf for a Far node
-    state_[node] = kTrial;
-    value_[node] = t;
-    queue_.Push(t, node);
+  void Offer(uint32_t slot, double t) {
+    if (!(t < value_[slot])) return;  // +inf for a Far node
+    state_[slot] = kTrial;
+    value_[slot] = t;
+    queue_.Push(t, slot);
   }
   void ExactUpdate(uint32_t from, uint32_t to, uint32_t i, uint32_t j, uint8_t state);
   // ExpandInterior is Expand for a node none of whose eight neighbours is
   // off the grid (every node of a pocket's region: see kGridMargin).
-  void ExpandInterior(uint32_t node, uint32_t i, uint32_t j);
+  void ExpandInterior(uint32_t slot, uint32_t i, uint32_t j);
+  // ExpandStencils is ExpandInterior's kAxis (kMulti false) and
+  // kMultiStencil loop over the neighbours at `offset` (rows `row`).
+  template <bool kMulti>
+  void ExpandStencils(uint32_t slot, const int64_t* offset, const uint32_t* row);
 
   Grid grid_;
+  NodeLayout layout_;
+  uint32_t group_step_;  // 8·width - 7: see Down() and Up()
   Scheme scheme_;
   std::span<const Feature> boundary_features_;
   internal::NodeArray<double> value_;
@@ -244,11 +281,11 @@ class FastMarcher {
   internal::NodeArray<uint32_t> feature_;
   internal::NodeArray<float> feature_t_;
   bool keep_params_ = false;  // kExact with a Bézier feature (see feature_params)
-  double inv_width_;          // 1 / grid width, for the node -> (i, j) split
+  double inv_width_;          // 1 / grid width, for Split
   double bucket_width_;
   internal::BandQueue queue_;
-  std::vector<uint32_t> seeds_;
-  std::vector<uint32_t> negative_seeds_;
+  std::vector<uint32_t> seeds_;           // slots
+  std::vector<uint32_t> negative_seeds_;  // slots
   bool outside_marked_ = false;
   std::vector<uint32_t>* alive_log_ = nullptr;
   double alive_log_from_ = 0.0;

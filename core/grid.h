@@ -4,13 +4,16 @@
 //
 // Node (i, j), 0 <= i < width, 0 <= j < height, sits at origin + h·(i, j) and
 // has index j·width + i. Cell (i, j) is the square with corners (i, j) and
-// (i + 1, j + 1).
+// (i + 1, j + 1). Node indices are always this row-major index; where a
+// per-node array is stored in another order (the march's, NodeLayout below),
+// it is read through a NodeView, which takes node indices or (i, j).
 
 #ifndef POCKETING_CORE_GRID_H_
 #define POCKETING_CORE_GRID_H_
 
 #include <cmath>
 #include <cstdint>
+#include <span>
 
 #include "core/vec2.h"
 
@@ -42,6 +45,70 @@ struct Grid {
            std::isfinite(origin.x + (width - 1.0) * h) &&
            std::isfinite(origin.y + (height - 1.0) * h);
   }
+};
+
+// NodeLayout is where node (i, j) of a grid sits in a per-node array.
+// RowMajor() is j·width + i. Grouped() stores the rows in groups of
+// kGroupRows = 8: node (i, j) at (j / 8)·8·width + 8·i + j mod 8, so a
+// 64-byte line of doubles is one column of 8 rows, and a line of bytes 8
+// columns of 8 rows. The march uses it (fast_marcher.h, "Layout"): its
+// neighbours above and below are then mostly in a line it is already
+// reading, where row-major they are a whole row away. A grouped array has
+// slot_count() = width · (height rounded up to 8) elements; the padding rows
+// are never nodes.
+struct NodeLayout {
+  static constexpr uint32_t kGroupRows = 8;
+
+  uint32_t width = 0;
+  uint32_t height = 0;
+  uint32_t shift = 0;  // log2 of the rows per group: 0 row-major, 3 grouped
+
+  static NodeLayout RowMajor(const Grid& grid) { return {grid.width, grid.height, 0}; }
+  static NodeLayout Grouped(const Grid& grid) { return {grid.width, grid.height, 3}; }
+
+  // Slot returns where node (i, j) is stored.
+  uint64_t Slot(uint32_t i, uint32_t j) const {
+    const uint32_t mask = (uint32_t{1} << shift) - 1;
+    return ((uint64_t{j >> shift} * width + i) << shift) + (j & mask);
+  }
+  // SlotOf returns where the node with (row-major) index `node` is stored.
+  uint64_t SlotOf(uint64_t node) const {
+    return shift == 0
+               ? node
+               : Slot(static_cast<uint32_t>(node % width), static_cast<uint32_t>(node / width));
+  }
+  // slot_count returns the number of elements of an array in this layout.
+  uint64_t slot_count() const {
+    const uint64_t rows = (uint64_t{height} + (uint64_t{1} << shift) - 1) >> shift << shift;
+    return rows * width;
+  }
+};
+
+// NodeView is a read-only per-node array of a grid stored in `layout`. It
+// does not own the elements; they must outlive it. An empty view (no
+// array) has size() 0.
+template <typename T>
+class NodeView {
+ public:
+  NodeView() = default;
+  NodeView(const T* data, NodeLayout layout) : data_(data), layout_(layout) {}
+  // NodeView over a row-major array of width·height elements.
+  NodeView(std::span<const T> row_major, const Grid& grid)
+      : data_(row_major.data()), layout_(NodeLayout::RowMajor(grid)) {}
+
+  // operator[] returns the element of the node with (row-major) index `node`.
+  T operator[](uint64_t node) const { return data_[layout_.SlotOf(node)]; }
+  // at returns the element of node (i, j).
+  T at(uint32_t i, uint32_t j) const { return data_[layout_.Slot(i, j)]; }
+
+  // size returns the number of nodes, 0 for an empty view.
+  uint64_t size() const { return data_ == nullptr ? 0 : uint64_t{layout_.width} * layout_.height; }
+  bool empty() const { return size() == 0; }
+  const NodeLayout& layout() const { return layout_; }
+
+ private:
+  const T* data_ = nullptr;
+  NodeLayout layout_;
 };
 
 // GridMargin is the number of cells a pocket's grid extends beyond the

@@ -273,13 +273,14 @@ ExactBand SeedExactBand(const Boundary& boundary, double width, double keep_from
             const int side =
                 d > 0.0 ? boundary.Side(q, {id, cp.parameter, cp.point, cp.distance}) : 0;
             if (side > 0) {
-              writer.Put(node, d, id, cp.parameter);
+              writer.Put(static_cast<uint32_t>(i), static_cast<uint32_t>(j), d, id, cp.parameter);
               ++part.nodes;
               part.largest = std::max(part.largest, d);
               if (d >= keep_from) part.near.push_back(node);
               if (d >= expand_from) part.expand.push_back(node);
             } else if (d <= wall) {
-              writer.Put(node, side < 0 ? -d : 0.0, id, cp.parameter);
+              writer.Put(static_cast<uint32_t>(i), static_cast<uint32_t>(j), side < 0 ? -d : 0.0,
+                         id, cp.parameter);
               ++part.nodes;
               if (side < 0) part.negative.push_back(node);
             }

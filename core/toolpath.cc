@@ -44,6 +44,10 @@ absl::Status CheckOptions(const ToolpathOptions& o, const Grid& grid) {
     return absl::InvalidArgumentError(
         "grid must have at least 2x2 nodes, a positive spacing and finite coordinates");
   }
+  if (NodeLayout::Grouped(grid).slot_count() >= (uint64_t{1} << 32)) {
+    // Node indices are 32-bit (FastMarcher).
+    return absl::InvalidArgumentError("grid must have fewer than 2^32 nodes (width x height)");
+  }
   if (o.scheme != Scheme::kAxis && o.scheme != Scheme::kMultiStencil &&
       o.scheme != Scheme::kExact) {
     return absl::InvalidArgumentError("unknown scheme");
@@ -248,7 +252,7 @@ std::string TopologyDoubt(const std::vector<ContourLoop>& loops, const ContourSt
 // has reached is at or above `level`.
 bool BorderReaches(const FastMarcher& marcher, double level) {
   const Grid& grid = marcher.grid();
-  const std::span<const double> values = marcher.values();
+  const NodeView<double> values = marcher.values();
   const uint64_t w = grid.width, h = grid.height;
   auto reaches = [&](uint64_t n) {
     return marcher.reached(static_cast<uint32_t>(n)) && values[n] >= level;
@@ -378,7 +382,7 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
     level.index = k;
     level.offset = offset;
     ContourStats contour_stats;
-    const std::span<const double> values = marcher.values();
+    const NodeView<double> values = marcher.values();
     std::erase_if(near_nodes, [&](uint32_t n) { return values[n] < offset - window; });
     near_nodes.insert(near_nodes.end(), alive_log.begin(), alive_log.end());
     alive_log.clear();

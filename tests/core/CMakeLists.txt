@@ -5,6 +5,7 @@ function(pocketing_core_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS core)
 endfunction()
 
+pocketing_core_test(grid_test)
 pocketing_core_test(geometry_test)
 pocketing_core_test(pocket_test)
 pocketing_core_test(initialization_test)

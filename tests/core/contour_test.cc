@@ -156,6 +156,43 @@ TEST(ContourTest, RandomFieldsGiveWellFormedLoops) {
   }
 }
 
+TEST(ContourTest, EveryLayoutGivesTheSameLoops) {
+  // The march stores its field in row groups (NodeLayout::Grouped); traced
+  // through a NodeView, it must give the loops the row-major copy gives,
+  // vertex for vertex, whole-grid and near-node tracing alike. 37 x 21
+  // nodes: the last row group is partial.
+  const Grid g = MakeGrid(0, 0, 0.5, 37, 21);
+  const auto row_major =
+      Sample(g, [](Vec2 p) { return std::sin(0.7 * p.x) * std::cos(0.9 * p.y) + 0.05 * p.x; });
+  const NodeLayout grouped = NodeLayout::Grouped(g);
+  std::vector<double> stored(grouped.slot_count(), std::numeric_limits<double>::quiet_NaN());
+  std::vector<uint32_t> all(g.node_count());
+  for (uint32_t n = 0; n < g.node_count(); ++n) {
+    stored[grouped.SlotOf(n)] = row_major[n];
+    all[n] = n;
+  }
+  const NodeView<double> view(stored.data(), grouped);
+  for (const double level : {-0.5, 0.0, 0.3}) {
+    const auto expected = TraceContours(g, row_major, level);
+    ASSERT_FALSE(expected.empty());
+    bool complete = false;
+    const auto traced = {TraceContours(g, view, level),
+                         TraceContoursNear(g, view, level, all, nullptr, &complete)};
+    EXPECT_TRUE(complete);
+    for (const auto& loops : traced) {
+      ASSERT_EQ(loops.size(), expected.size()) << level;
+      for (size_t k = 0; k < loops.size(); ++k) {
+        ASSERT_EQ(loops[k].vertices.size(), expected[k].vertices.size());
+        for (size_t v = 0; v < loops[k].vertices.size(); ++v) {
+          EXPECT_EQ(loops[k].vertices[v].point, expected[k].vertices[v].point);
+          EXPECT_EQ(loops[k].vertices[v].below, expected[k].vertices[v].below);
+          EXPECT_EQ(loops[k].vertices[v].above, expected[k].vertices[v].above);
+        }
+      }
+    }
+  }
+}
+
 TEST(ContourTest, NonFiniteValuesAreFarAboveOrBelow) {
   const Grid g = MakeGrid(0, 0, 1.0, 5, 5);
   std::vector<double> v(25, -std::numeric_limits<double>::infinity());

@@ -300,6 +300,15 @@ TEST(ToolpathTest, BadOptionsAreInvalidArgument) {
   result = GenerateToolpath(b, Options(Scheme::kMultiStencil, 11, 22, 2.0), overflowed, sink);
   EXPECT_EQ(result.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_NE(result.status().message().find("finite coordinates"), std::string::npos);
+  // A grid of 65536 x 65529 nodes: fewer than 2^32, but the march's row
+  // groups of 8 round it up to 65536 x 65536 = 2^32 slots, more than
+  // 32-bit indices hold. Refused before anything is allocated.
+  Grid huge = grid;
+  huge.width = 65536;
+  huge.height = 65529;
+  result = GenerateToolpath(b, Options(Scheme::kMultiStencil, 11, 22, 2.0), huge, sink);
+  EXPECT_EQ(result.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(result.status().message().find("2^32 nodes"), std::string::npos);
 }
 
 TEST(ToolpathTest, GridForASpacingThatOverflowsTheCoordinatesIsEmpty) {
