@@ -5,8 +5,10 @@
 // march (the same untidy queue, Trial-reading stencil, and prefetch eight
 // entries ahead) over nodes stored in groups of R rows: node (i, j) is at
 // (j / R)·R·W + R·i + j mod R, so a 64-byte line of values holds 8/R columns
-// of R rows. R = 1 is FastMarcher's row-major layout. It is an experiment,
-// not a caller of the solver, so it uses core's internal queue directly.
+// of R rows. R = 1 is the row-major layout FastMarcher used before; R = 8 is
+// the one it uses now (NodeLayout::Grouped), chosen from this probe's
+// numbers. It is an experiment, not a caller of the solver, so it uses
+// core's internal queue directly.
 //
 // Usage: layout_probe --side N --rows R [--check]
 //   Prints one JSON line: ns per node of the march (seeding excluded).

@@ -126,7 +126,7 @@ void FastMarcher::Split(uint32_t slot, uint32_t* i, uint32_t* j) const {
   // slot = 8·(g·width + i) + r for node (i, 8g + r). q / width through the
   // reciprocal (exact after the correction: the product is within one of
   // the quotient), cheaper than a division.
-  const uint32_t q = slot >> 3;
+  const uint32_t q = slot >> NodeLayout::kGroupShift;
   const uint32_t w = grid_.width;
   uint32_t g = static_cast<uint32_t>(static_cast<double>(q) * inv_width_);
   if (uint64_t{g} * w > q) {

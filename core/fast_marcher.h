@@ -65,7 +65,8 @@
 // kExact measures the distance to f(m) only when n does not carry f(m)
 // already. Memory: 9 bytes per node (a double and a state byte), 13 for
 // kExact (plus a feature index), 17 when the boundary has Bézier spans (plus
-// a float parameter, their Newton seed), and the band.
+// a float parameter, their Newton seed), and the band; per node of the grid
+// rounded up to whole groups of 8 rows (see Layout).
 //
 // Layout. The per-node arrays are stored in groups of eight rows
 // (NodeLayout::Grouped, grid.h), not row-major. The queue's order is not

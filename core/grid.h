@@ -57,14 +57,15 @@ struct Grid {
 // slot_count() = width · (height rounded up to 8) elements; the padding rows
 // are never nodes.
 struct NodeLayout {
-  static constexpr uint32_t kGroupRows = 8;
+  static constexpr uint32_t kGroupShift = 3;
+  static constexpr uint32_t kGroupRows = uint32_t{1} << kGroupShift;
 
   uint32_t width = 0;
   uint32_t height = 0;
   uint32_t shift = 0;  // log2 of the rows per group: 0 row-major, 3 grouped
 
   static NodeLayout RowMajor(const Grid& grid) { return {grid.width, grid.height, 0}; }
-  static NodeLayout Grouped(const Grid& grid) { return {grid.width, grid.height, 3}; }
+  static NodeLayout Grouped(const Grid& grid) { return {grid.width, grid.height, kGroupShift}; }
 
   // Slot returns where node (i, j) is stored.
   uint64_t Slot(uint32_t i, uint32_t j) const {
