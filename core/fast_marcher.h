@@ -115,8 +115,8 @@ class FastMarcher {
   FastMarcher(const FastMarcher&) = delete;
   FastMarcher& operator=(const FastMarcher&) = delete;
 
-  // FastMarcher needs NodeLayout::Grouped(grid).slot_count() <= 2^32 (node
-  // indices are 32-bit); GenerateToolpath refuses larger grids.
+  // FastMarcher needs NodeLayout::Grouped(grid).slot_count() < 2^32 (slots
+  // and node indices are 32-bit); GenerateToolpath refuses larger grids.
 
   // Seed makes `node` Alive with phi = value. For kExact, `feature` and `t`
   // are the closest boundary point's feature and parameter. Seeding the same
