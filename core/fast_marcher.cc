@@ -122,22 +122,6 @@ void FastMarcher::Seed(uint32_t node, double value, uint32_t feature, double t) 
   }
 }
 
-void FastMarcher::Split(uint32_t slot, uint32_t* i, uint32_t* j) const {
-  // slot = 8·(g·width + i) + r for node (i, 8g + r). q / width through the
-  // reciprocal (exact after the correction: the product is within one of
-  // the quotient), cheaper than a division.
-  const uint32_t q = slot >> NodeLayout::kGroupShift;
-  const uint32_t w = grid_.width;
-  uint32_t g = static_cast<uint32_t>(static_cast<double>(q) * inv_width_);
-  if (uint64_t{g} * w > q) {
-    --g;
-  } else if (uint64_t{g + 1} * w <= q) {
-    ++g;
-  }
-  *i = q - g * w;
-  *j = g * NodeLayout::kGroupRows + (slot & (NodeLayout::kGroupRows - 1));
-}
-
 FastMarcher::BandWriter FastMarcher::band_writer() {
   BandWriter writer;
   writer.layout_ = layout_;
@@ -217,6 +201,35 @@ void FastMarcher::MarkOutside() {
 
 double FastMarcher::front() const { return front_; }
 
+inline void FastMarcher::Prefetch(uint32_t slot) const {
+  // The lines the expansion of `slot` reads: the values of its column and
+  // of the columns either side (slot - 8, slot, slot + 8: a line each), its
+  // states (8 columns in a line), the features of those columns (two in a
+  // line), and at a group's first or last row the next group's lines too.
+  // Prefetches never fault, so a slot off the grid is harmless; it is
+  // clamped only to stay within the arrays' mappings.
+  constexpr uint32_t kColumn = NodeLayout::kGroupRows;
+  const uint64_t last = value_.size() - 1;
+  const uint32_t r = slot & (NodeLayout::kGroupRows - 1);
+  const uint64_t west = slot >= kColumn ? slot - kColumn : slot;
+  const uint64_t east = std::min<uint64_t>(slot + kColumn, last);
+  __builtin_prefetch(&state_[slot]);
+  __builtin_prefetch(&value_[west]);
+  __builtin_prefetch(&value_[slot]);
+  __builtin_prefetch(&value_[east]);
+  if (!feature_.empty()) {
+    __builtin_prefetch(&feature_[west]);
+    __builtin_prefetch(&feature_[east]);
+  }
+  if (r == 0 || r == NodeLayout::kGroupRows - 1) {
+    const uint64_t other = r == 0 ? (slot >= group_step_ ? slot - group_step_ : slot)
+                                  : std::min<uint64_t>(slot + group_step_, last);
+    __builtin_prefetch(&state_[other]);
+    __builtin_prefetch(&value_[other]);
+    if (!feature_.empty()) __builtin_prefetch(&feature_[other]);
+  }
+}
+
 bool FastMarcher::MarchUntil(double limit, const StopRequested& stop) {
   if (!started_) Start();
   uint64_t since_poll = 0;
@@ -279,25 +292,6 @@ double FastMarcher::DiagonalSolution(uint32_t i, uint32_t j) const {
   const double se_nw = std::min(has_e && has_s ? StencilValue(SlotAt(i + 1, j - 1)) : kInf,
                                 has_w && has_n ? StencilValue(SlotAt(i - 1, j + 1)) : kInf);
   return SolveTwoSided(sw_ne, se_nw, std::sqrt(2.0) * grid_.h);
-}
-
-void FastMarcher::Prefetch(uint32_t slot) const {
-  // The lines of the nodes below and above (each a corner of three of the
-  // eight neighbours' stencils); in the grouped layout they are the slot's
-  // own line except at a group's first and last row. Prefetches never
-  // fault, so a slot off the grid is harmless; it is clamped only to stay
-  // within the arrays' mappings.
-  const uint32_t r = slot & (NodeLayout::kGroupRows - 1);
-  const uint64_t below = slot >= Down(r) ? slot - Down(r) : slot;
-  const uint64_t above = slot + Up(r) < value_.size() ? slot + Up(r) : slot;
-  __builtin_prefetch(&state_[below]);
-  __builtin_prefetch(&state_[above]);
-  __builtin_prefetch(&value_[below]);
-  __builtin_prefetch(&value_[above]);
-  if (!feature_.empty()) {
-    __builtin_prefetch(&feature_[below]);
-    __builtin_prefetch(&feature_[above]);
-  }
 }
 
 void FastMarcher::Expand(uint32_t slot, uint32_t i, uint32_t j) {

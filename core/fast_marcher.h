@@ -230,7 +230,21 @@ class FastMarcher {
   uint32_t SlotAt(uint32_t i, uint32_t j) const {
     return static_cast<uint32_t>(layout_.Slot(i, j));
   }
-  void Split(uint32_t slot, uint32_t* i, uint32_t* j) const;
+  void Split(uint32_t slot, uint32_t* i, uint32_t* j) const {
+    // slot = 8·(g·width + i) + r for node (i, 8g + r). q / width through the
+    // reciprocal (exact after the correction: the product is within one of
+    // the quotient), cheaper than a division.
+    const uint32_t q = slot >> NodeLayout::kGroupShift;
+    const uint32_t w = grid_.width;
+    uint32_t g = static_cast<uint32_t>(static_cast<double>(q) * inv_width_);
+    if (uint64_t{g} * w > q) {
+      --g;
+    } else if (uint64_t{g + 1} * w <= q) {
+      ++g;
+    }
+    *i = q - g * w;
+    *j = g * NodeLayout::kGroupRows + (slot & (NodeLayout::kGroupRows - 1));
+  }
   // The offsets from a slot in row r of its group (r = slot mod 8) to the
   // node below and above: within the group the next slot, across groups
   // the next group's (8·width - 7 slots on).
