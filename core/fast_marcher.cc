@@ -15,8 +15,8 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // The march prefetches the neighbours of the queue entry this many places
-// ahead of the one it expands (on a large grid the rows above and below a
-// node are rarely in cache, and the march waits on them otherwise).
+// ahead of the one it expands (on a large grid the lines around a node are
+// rarely in cache, and the march waits on them otherwise).
 constexpr size_t kPrefetchAhead = 8;
 
 // How many nodes are made Alive between two polls of StopRequested.

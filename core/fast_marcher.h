@@ -76,7 +76,7 @@
 // pop that on a large grid have left the cache since the front last passed.
 // Grouped, they are mostly in the node's own line of values (one column of
 // 8 rows) and state (8 columns of 8 rows), so a pop reads fewer, and the
-// march's time per node stops growing with the grid (README.md, Speed). The
+// march's time per node grows far less with the grid (README.md, Speed). The
 // arithmetic and its order are the same as row-major, so the values are too.
 // Callers see only node indices and NodeViews; slots stay inside.
 
