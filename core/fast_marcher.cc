@@ -246,7 +246,7 @@ bool FastMarcher::MarchUntil(double limit, const StopRequested& stop) {
     uint32_t i, j;
     Split(slot, &i, &j);
     if (alive_log_ != nullptr && value >= alive_log_from_) {
-      alive_log_->push_back(j * grid_.width + i);
+      alive_log_->push_back(grid_.Index(i, j));
     }
     Expand(slot, i, j);
     if (++since_poll == kStopPollInterval) {
