@@ -53,9 +53,10 @@ class PaddedField {
   double level_;
 };
 
+// VertexStore appends the vertices of a trace and their successor links.
 struct VertexStore {
-  std::vector<ContourVertex> vertices;
-  std::vector<uint32_t> next;
+  std::vector<ContourVertex>& vertices;
+  std::vector<uint32_t>& next;
 
   // Add creates the vertex on the edge between padded nodes p and q, whose
   // shifted values vp, vq straddle 0.
@@ -123,14 +124,28 @@ namespace {
 // cells were, so the dense scan and the sparse one agree exactly.
 class Tracer {
  public:
-  Tracer(const Grid& grid, const PaddedField& field, ContourStats* stats)
+  Tracer(const Grid& grid, const PaddedField& field, ContourStats* stats, ContourScratch& memory)
       : grid_(grid),
         field_(field),
         stats_(stats),
         cells_x_(int64_t{grid.width} + 1),
-        bottom_(cells_x_ + 1, kNone),
-        top_(cells_x_ + 1, kNone),
-        vertical_(cells_x_ + 2, kNone) {}
+        store_{memory.vertices, memory.next},
+        bottom_(memory.bottom),
+        top_(memory.top),
+        vertical_(memory.vertical),
+        touched_bottom_(memory.touched_bottom),
+        touched_top_(memory.touched_top),
+        touched_vertical_(memory.touched_vertical),
+        seen_(memory.seen) {
+    store_.vertices.clear();
+    store_.next.clear();
+    bottom_.assign(cells_x_ + 1, kNone);
+    top_.assign(cells_x_ + 1, kNone);
+    vertical_.assign(cells_x_ + 2, kNone);
+    touched_bottom_.clear();
+    touched_top_.clear();
+    touched_vertical_.clear();
+  }
 
   // Cell processes padded cell (I, J) with corner values (shifted by the
   // level) v[0] at (I, J), v[1] at (I+1, J), v[2] at (I+1, J+1), v[3] at
@@ -201,10 +216,21 @@ class Tracer {
   std::vector<ContourLoop> Loops(bool* complete) {
     if (complete) *complete = true;
     std::vector<ContourLoop> loops;
-    std::vector<uint8_t> seen(store_.vertices.size(), 0);
+    std::vector<uint8_t>& seen = seen_;
+    seen.assign(store_.vertices.size(), 0);
     for (uint32_t first = 0; first < store_.vertices.size(); ++first) {
       if (seen[first]) continue;
       ContourLoop loop;
+      // Measured first, so that the loop is allocated once at its size (the
+      // walk below, which stops where this one does: each vertex has one
+      // predecessor, so a chain from `first` meets no unseen vertex twice
+      // unless it closes at `first`).
+      size_t length = 0;
+      for (uint32_t at = first; at != kNone && !seen[at]; at = store_.next[at]) {
+        ++length;
+        if (store_.next[at] == first) break;
+      }
+      loop.vertices.reserve(length);
       uint32_t at = first;
       while (at != kNone && !seen[at]) {
         seen[at] = 1;
@@ -256,8 +282,9 @@ class Tracer {
   // Vertex ids of the horizontal edges at the bottom (row J) and top (row
   // J + 1) of the current cell row, and of its vertical edges; touched_*
   // list the slots set since they were last cleared.
-  std::vector<uint32_t> bottom_, top_, vertical_;
-  std::vector<uint32_t> touched_bottom_, touched_top_, touched_vertical_;
+  std::vector<uint32_t>&bottom_, &top_, &vertical_;
+  std::vector<uint32_t>&touched_bottom_, &touched_top_, &touched_vertical_;
+  std::vector<uint8_t>& seen_;  // Loops' per-vertex marks
   int64_t row_ = -2;
 };
 
@@ -270,7 +297,8 @@ std::vector<ContourLoop> TraceContours(const Grid& grid, NodeView<double> values
   // (I, J) for I in [0, width], J in [0, height].
   const int64_t cells_x = int64_t{grid.width} + 1;
   const int64_t cells_y = int64_t{grid.height} + 1;
-  Tracer tracer(grid, field, stats);
+  ContourScratch memory;
+  Tracer tracer(grid, field, stats, memory);
   std::vector<double> row0(cells_x + 1), row1(cells_x + 1);
   for (int64_t I = 0; I <= cells_x; ++I) row1[I] = field.Value(I, 0);
   for (int64_t J = 0; J < cells_y; ++J) {
@@ -286,15 +314,16 @@ std::vector<ContourLoop> TraceContours(const Grid& grid, NodeView<double> values
 
 std::vector<ContourLoop> TraceContoursNear(const Grid& grid, NodeView<double> values, double level,
                                            std::span<const uint32_t> nodes, ContourStats* stats,
-                                           bool* complete, std::vector<uint64_t>* scratch) {
+                                           bool* complete, ContourScratch* scratch) {
   const PaddedField field(grid, values, level);
   const uint64_t cells_x = uint64_t{grid.width} + 1;
   const uint64_t cell_count = cells_x * (uint64_t{grid.height} + 1);
   // One bit per padded cell: the cells with a corner among `nodes`, visited
   // below in row-major order. Grid node (i, j) is padded node (i+1, j+1), a
   // corner of padded cells (i..i+1, j..j+1).
-  std::vector<uint64_t> own;
-  std::vector<uint64_t>& marked = scratch != nullptr ? *scratch : own;
+  ContourScratch own;
+  ContourScratch& memory = scratch != nullptr ? *scratch : own;
+  std::vector<uint64_t>& marked = memory.cell_marks;
   if (marked.size() != (cell_count + 63) / 64) marked.assign((cell_count + 63) / 64, 0);
   uint64_t first_word = marked.size(), last_word = 0;
   for (uint32_t n : nodes) {
@@ -308,7 +337,7 @@ std::vector<ContourLoop> TraceContoursNear(const Grid& grid, NodeView<double> va
       }
     }
   }
-  Tracer tracer(grid, field, stats);
+  Tracer tracer(grid, field, stats, memory);
   for (uint64_t w = first_word; w <= last_word && w < marked.size(); ++w) {
     for (uint64_t bits = marked[w]; bits != 0; bits &= bits - 1) {
       const uint64_t c = w * 64 + static_cast<uint64_t>(std::countr_zero(bits));

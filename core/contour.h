@@ -59,6 +59,22 @@ struct ContourStats {
   Vec2 first_saddle;
 };
 
+// ContourScratch is the tracer's working memory, kept from one call to the
+// next so that repeated calls on one grid allocate it and fault it in once
+// rather than once per call (on a virtual machine a fresh page costs about
+// as much as tracing a few hundred cells). Its members are the tracer's
+// business: callers only construct one and pass it, one per thread. The
+// cell marks (one bit per cell) are all zero between calls; a call clears
+// them at a cost in proportion to its nodes.
+struct ContourScratch {
+  std::vector<uint64_t> cell_marks;
+  std::vector<ContourVertex> vertices;
+  std::vector<uint32_t> next;
+  std::vector<uint32_t> bottom, top, vertical;
+  std::vector<uint32_t> touched_bottom, touched_top, touched_vertical;
+  std::vector<uint8_t> seen;
+};
+
 // TraceContours returns every loop of `values` (one per node of `grid`, in
 // any NodeLayout) at `level`. Non-finite values count as far above (+inf) or
 // far below (-inf, NaN). `stats`, when given, receives what ContourStats
@@ -81,14 +97,12 @@ inline std::vector<ContourLoop> TraceContours(const Grid& grid, std::span<const 
 // through it; *complete (when given) is then false and the loops must not
 // be used. A loop all of whose cells were left out is simply missing, so
 // the caller must know where the level can be (see toolpath.cc).
-// `scratch`, when given, holds the one-bit-per-cell marks between calls
-// (all zero between calls; it is cleared on return at a cost in proportion
-// to nodes.size()), so that repeated calls on one grid allocate and fault
-// in that memory once instead of once per call.
+// `scratch`, when given, is the working memory kept between calls (see
+// ContourScratch).
 std::vector<ContourLoop> TraceContoursNear(const Grid& grid, NodeView<double> values, double level,
                                            std::span<const uint32_t> nodes,
                                            ContourStats* stats = nullptr, bool* complete = nullptr,
-                                           std::vector<uint64_t>* scratch = nullptr);
+                                           ContourScratch* scratch = nullptr);
 
 // SignedArea returns the shoelace area of a closed polygon (> 0: counter-
 // clockwise).

@@ -51,8 +51,19 @@ double SignedAngle(Vec2 a, Vec2 b) { return std::atan2(Cross(a, b), Dot(a, b)); 
 
 }  // namespace
 
+// Scratch holds the vectors Project fills for every loop; they keep their
+// capacity between calls.
+struct OffsetProjector::Scratch {
+  std::vector<LoopPoint> pts;  // the projected grid vertices
+  std::vector<LoopPoint> seq;  // the same with the breaks inserted
+  std::vector<Vec2> inner;     // one piece's points between its breaks
+};
+
+OffsetProjector::OffsetProjector(OffsetProjector&&) noexcept = default;
+OffsetProjector::~OffsetProjector() = default;
+
 OffsetProjector::OffsetProjector(const Boundary& boundary, double h, double tolerance)
-    : boundary_(boundary), h_(h), tolerance_(tolerance) {
+    : boundary_(boundary), h_(h), tolerance_(tolerance), scratch_(std::make_unique<Scratch>()) {
   const Box& box = boundary.bounds();
   scale_ = std::max({1.0, box.width(), box.height()});
   const auto features = boundary.features();
@@ -94,6 +105,7 @@ class Projection {
     foot.distance = std::numeric_limits<double>::infinity();
     for (int k = 0; k < count; ++k) {
       if (cand[k] == kNoFeature) continue;
+      if (k > 0 && cand[k] == cand[k - 1] && seeds[k] == seeds[k - 1]) continue;  // measured
       const CurvePoint cp = ClosestPointNear(features_[cand[k]], p, seeds[k]);
       if (cp.distance < foot.distance) {
         foot = cp;
@@ -104,10 +116,10 @@ class Projection {
     for (int attempt = 0; attempt < 4; ++attempt) {
       const std::optional<LoopPoint> q = OntoOffset(p, f, foot);
       if (!q) return std::nullopt;
-      const BoundaryPoint nearest = b_.Nearest(q->point);
-      if (nearest.distance >= level_ - eps_) return q;
+      const std::optional<BoundaryPoint> nearer = b_.NearestWithin(q->point, level_ - eps_);
+      if (!nearer) return q;
       // A nearer feature: try its offset instead.
-      f = nearest.feature;
+      f = nearer->feature;
       foot = ClosestPoint(features_[f], p);
     }
     return std::nullopt;
@@ -122,8 +134,8 @@ class Projection {
     }
     std::optional<LoopPoint> x = Intersection(a, b);
     if (!x) return false;
-    const BoundaryPoint nearest = b_.Nearest(x->point);
-    if (nearest.distance >= level_ - eps_) {
+    const std::optional<BoundaryPoint> nearer = b_.NearestWithin(x->point, level_ - eps_);
+    if (!nearer) {
       out->push_back(*x);
       return true;
     }
@@ -131,8 +143,8 @@ class Projection {
     // the offset between a and b. Put a point of it in between and break on
     // both sides.
     if (depth >= 3) return false;
-    const CurvePoint foot = ClosestPoint(features_[nearest.feature], x->point);
-    std::optional<LoopPoint> c = OntoOffset(x->point, nearest.feature, foot);
+    const CurvePoint foot = ClosestPoint(features_[nearer->feature], x->point);
+    std::optional<LoopPoint> c = OntoOffset(x->point, nearer->feature, foot);
     if (!c || c->before == a.after || c->before == b.before) return false;
     // c seeds the searches for the corners on either side of the third
     // element's piece; it is a point of that piece only if it is valid
@@ -140,7 +152,7 @@ class Projection {
     std::vector<LoopPoint> left, right;
     if (!Breaks(a, *c, depth + 1, &left) || !Breaks(*c, b, depth + 1, &right)) return false;
     out->insert(out->end(), left.begin(), left.end());
-    if (b_.Nearest(c->point).distance >= level_ - eps_) out->push_back(*c);
+    if (!b_.NearestWithin(c->point, level_ - eps_)) out->push_back(*c);
     out->insert(out->end(), right.begin(), right.end());
     return true;
   }
@@ -301,7 +313,7 @@ class Projection {
           b.before = elements[j].e;
           b.t_before = elements[j].t;
           std::optional<LoopPoint> x = Intersection(a, b);
-          if (!x || b_.Nearest(x->point).distance < level_ - eps_) continue;
+          if (!x || b_.NearestWithin(x->point, level_ - eps_)) continue;
           if (Distance(x->point, centre) > 2.0 * h_) continue;
           bool seen = false;
           for (const Corner& c : corners) seen |= Distance(c.p.point, x->point) < 1e-9 * h_;
@@ -445,7 +457,7 @@ class Projection {
     }
     const Vec2 normal = SideNormal(f, t, ref);
     const Vec2 x = PointAt(features_[f], t) + normal * level_;
-    if (b_.Nearest(x).distance < level_ - eps_) return std::nullopt;
+    if (b_.NearestWithin(x, level_ - eps_)) return std::nullopt;
     // A spline's offset must be regular at the joint on either side: where
     // the curve's radius of curvature on the region's side is below the
     // level, the offset folds back there (a swallowtail) and the transition
@@ -773,13 +785,14 @@ class Projection {
 
 Contour OffsetProjector::Project(const ContourLoop& loop, double level,
                                  NodeView<uint32_t> node_features, NodeView<float> node_params,
-                                 ProjectionStats* stats) const {
+                                 ProjectionStats* stats) {
   ProjectionStats local;
   if (!stats) stats = &local;
   Projection proj(boundary_, corner_at_start_, level, h_, tolerance_, scale_);
 
   // 1. Project every grid vertex.
-  std::vector<LoopPoint> pts;
+  std::vector<LoopPoint>& pts = scratch_->pts;
+  pts.clear();
   pts.reserve(loop.vertices.size());
   for (const ContourVertex& v : loop.vertices) {
     const uint32_t cand[2] = {node_features[v.below], node_features[v.above]};
@@ -797,7 +810,8 @@ Contour OffsetProjector::Project(const ContourLoop& loop, double level,
   }
 
   // 2. Insert breaks between points on different elements.
-  std::vector<LoopPoint> seq;
+  std::vector<LoopPoint>& seq = scratch_->seq;
+  seq.clear();
   seq.reserve(pts.size() + 16);
   for (size_t k = 0; k < pts.size(); ++k) {
     const LoopPoint& a = pts[k];
@@ -839,7 +853,8 @@ Contour OffsetProjector::Project(const ContourLoop& loop, double level,
   std::rotate(seq.begin(), seq.begin() + first, seq.end());
   seq.push_back(seq.front());  // close
   size_t start = 0;
-  std::vector<Vec2> inner;
+  std::vector<Vec2>& inner = scratch_->inner;
+  inner.clear();
   for (size_t k = 1; k < seq.size(); ++k) {
     if (!seq[k].is_break) {
       inner.push_back(seq[k].point);

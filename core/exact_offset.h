@@ -37,6 +37,7 @@
 #define POCKETING_CORE_EXACT_OFFSET_H_
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -67,15 +68,26 @@ class OffsetProjector {
   // when the boundary has no Bézier feature, which need none). The contour has
   // points and segments (lines, arcs, polylines for spline offsets), in the
   // loop's orientation; no points when nothing could be projected.
+  // Project keeps its working memory from one call to the next (a job's
+  // loops are projected one after another, and fresh memory is slow to fault
+  // in on a virtual machine), so calls on one OffsetProjector must not run
+  // concurrently: one per thread.
   Contour Project(const ContourLoop& loop, double level, NodeView<uint32_t> node_features,
-                  NodeView<float> node_params, ProjectionStats* stats) const;
+                  NodeView<float> node_params, ProjectionStats* stats);
+
+  OffsetProjector(OffsetProjector&&) noexcept;
+  OffsetProjector& operator=(OffsetProjector&&) = delete;
+  ~OffsetProjector();
 
  private:
+  struct Scratch;  // Project's working memory (exact_offset.cc)
+
   const Boundary& boundary_;
   double h_;
   double tolerance_;
   double scale_;                          // the pocket's size, for relative tolerances
   std::vector<uint8_t> corner_at_start_;  // per feature: its start joint is a corner
+  std::unique_ptr<Scratch> scratch_;
 };
 
 }  // namespace pocketing

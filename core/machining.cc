@@ -879,7 +879,7 @@ absl::Status AdaptiveLevels(const Boundary& boundary, const ToolpathOptions& bas
   // point of the band is left, not only no node.
   const double reach = std::max(0.5 * r, r + tol - field.grid().h * std::sqrt(0.5));
   const std::vector<uint32_t> nodes = NodesByPhi(field);
-  const OffsetProjector projector(boundary, field.grid().h, tol);
+  OffsetProjector projector(boundary, field.grid().h, tol);
   const double deepest = field.max_value();
 
   auto features_of = [](const std::vector<Contour>& contours) {

@@ -769,14 +769,27 @@ inline double SquaredDistanceToBox(Vec2 p, const Box& b) {
 }  // namespace
 
 BoundaryPoint Boundary::Nearest(Vec2 q) const {
+  if (std::optional<BoundaryPoint> p = NearestWithin(q, kInf)) return *p;
+  BoundaryPoint none;  // no features
+  none.point = q;
+  none.distance = kInf;
+  return none;
+}
+
+std::optional<BoundaryPoint> Boundary::NearestWithin(Vec2 q, double limit) const {
+  if (!IsFinite(q)) {
+    BoundaryPoint nan;
+    nan.point = q;
+    nan.distance = std::numeric_limits<double>::quiet_NaN();
+    return nan;
+  }
+  if (index_nodes_.empty() || !(limit > 0.0)) return std::nullopt;
+  // Branch and bound with the bound starting at `limit` rather than +inf:
+  // the nearest point is the same whenever it is nearer than `limit`.
   BoundaryPoint best;
   best.point = q;
-  best.distance = kInf;
-  if (!IsFinite(q)) {
-    best.distance = std::numeric_limits<double>::quiet_NaN();
-    return best;
-  }
-  if (index_nodes_.empty()) return best;
+  best.distance = limit;
+  bool found = false;
   // A small cache of measured features: a feature cut into several items is
   // measured once (usually).
   constexpr int kCache = 16;
@@ -786,7 +799,7 @@ BoundaryPoint Boundary::Nearest(Vec2 q) const {
     uint32_t node;
     double bound;  // squared distance to the node's box
   };
-  double best_sq = kInf;
+  double best_sq = limit * limit;
   Pending stack[kMaxIndexDepth + 2];
   int top = 0;
   stack[top++] = {0, SquaredDistanceToBox(q, index_nodes_[0].box)};
@@ -812,6 +825,7 @@ BoundaryPoint Boundary::Nearest(Vec2 q) const {
           best.point = cp.point;
           best.distance = cp.distance;
           best_sq = cp.distance * cp.distance;
+          found = true;
         }
       }
       continue;
@@ -828,6 +842,7 @@ BoundaryPoint Boundary::Nearest(Vec2 q) const {
       stack[top++] = {c, dc};
     }
   }
+  if (!found) return std::nullopt;
   return best;
 }
 

@@ -13,6 +13,7 @@
 #define POCKETING_CORE_POCKET_H_
 
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -154,6 +155,16 @@ class Boundary {
   // tolerance). Uses the spatial index: cost grows with the number of features
   // near q, not with the total.
   BoundaryPoint Nearest(Vec2 q) const;
+
+  // NearestWithin returns the closest boundary point to q when it is nearer
+  // than `limit` (the point Nearest returns, to the closest-point solver's
+  // tolerance: a spline's search stops by a path that depends on the bound),
+  // and nothing otherwise. A q that
+  // is not finite gets a point of NaN distance, as from Nearest: callers that
+  // test "is anything nearer" treat it as an obstacle. Cheaper than Nearest
+  // when the answer is nothing: the search prunes at `limit` from the start,
+  // so it measures only the features within `limit` of q.
+  std::optional<BoundaryPoint> NearestWithin(Vec2 q, double limit) const;
 
   // Side returns +1 when q is on the region's side of the boundary near `at`
   // (the closest boundary point to q) and -1 otherwise. At a joint between two

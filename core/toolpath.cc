@@ -140,17 +140,19 @@ int DropEnclosedDuplicates(std::vector<Contour>& contours) {
 struct TopologyScratch {
   struct Entry {
     uint32_t loop;
-    uint32_t next;  // the next entry of the same bucket, or kEnd
-    double s;       // arc length along the loop
+    uint32_t next;    // the next entry of the same bucket, or kEnd
+    uint32_t bucket;  // index into buckets
+    double s;         // arc length along the loop
     Vec2 p;
-    int64_t i, j;  // the bucket
   };
-  struct Slot {
-    int64_t i = 0, j = 0;
-    uint32_t head = std::numeric_limits<uint32_t>::max();
+  struct Bucket {
+    int64_t i, j;            // the lattice cell
+    uint32_t head;           // its first entry
+    uint32_t neighbours[4];  // the buckets at kHalf offsets, or kEnd
   };
   std::vector<Entry> entries;
-  std::vector<Slot> table;
+  std::vector<Bucket> buckets;
+  std::vector<uint32_t> table;  // open addressing: bucket index, or kEnd
   std::vector<double> perimeter;
 };
 
@@ -169,11 +171,12 @@ std::string TopologyDoubt(const std::vector<ContourLoop>& loops, const ContourSt
                         stats.first_saddle.y, "); ", stats.saddle_cells, " such cells");
   }
   // Every vertex goes into a bucket of a 2h lattice; pairs closer than 2h
-  // are then in the same or in adjacent buckets. The buckets are an
-  // open-addressed table of linked lists (no allocation per bucket), and
-  // each pair of buckets is visited once.
+  // are then in the same or in adjacent buckets. The buckets are linked
+  // lists of entries (no allocation per bucket) found through an
+  // open-addressed table; each bucket looks its neighbours up once, and each
+  // pair of buckets is visited once.
   using Entry = TopologyScratch::Entry;
-  using Slot = TopologyScratch::Slot;
+  using Bucket = TopologyScratch::Bucket;
   constexpr uint32_t kEnd = std::numeric_limits<uint32_t>::max();
   const double cell = 2.0 * h;
   const double near2 = cell * cell;
@@ -181,15 +184,41 @@ std::string TopologyDoubt(const std::vector<ContourLoop>& loops, const ContourSt
   entries.clear();
   std::vector<double>& perimeter = scratch.perimeter;
   perimeter.assign(loops.size(), 0.0);
+  std::vector<Bucket>& buckets = scratch.buckets;
+  buckets.clear();
+  size_t vertex_count = 0;
+  for (const ContourLoop& loop : loops) vertex_count += loop.vertices.size();
+  size_t capacity = 16;
+  while (capacity < 2 * vertex_count) capacity *= 2;
+  std::vector<uint32_t>& table = scratch.table;
+  table.assign(capacity, kEnd);
+  // find returns the table position of lattice cell (i, j): its bucket, or
+  // the empty position where it would go.
+  auto find = [&](int64_t i, int64_t j) -> uint32_t& {
+    uint64_t hash = static_cast<uint64_t>(i) * 0x9E3779B97F4A7C15ull ^
+                    static_cast<uint64_t>(j) * 0xC2B2AE3D27D4EB4Full;
+    size_t at = (hash ^ (hash >> 29)) & (capacity - 1);
+    while (table[at] != kEnd && (buckets[table[at]].i != i || buckets[table[at]].j != j)) {
+      at = (at + 1) & (capacity - 1);
+    }
+    return table[at];
+  };
   for (uint32_t l = 0; l < loops.size(); ++l) {
     const auto& v = loops[l].vertices;
     Box box;
     double s = 0.0;
     for (size_t k = 0; k < v.size(); ++k) {
       box.Extend(v[k].point);
-      entries.push_back({l, kEnd, s, v[k].point,
-                         static_cast<int64_t>(std::floor(v[k].point.x / cell)),
-                         static_cast<int64_t>(std::floor(v[k].point.y / cell))});
+      const int64_t i = static_cast<int64_t>(std::floor(v[k].point.x / cell));
+      const int64_t j = static_cast<int64_t>(std::floor(v[k].point.y / cell));
+      uint32_t& at = find(i, j);
+      if (at == kEnd) {
+        at = static_cast<uint32_t>(buckets.size());
+        buckets.push_back({i, j, kEnd, {kEnd, kEnd, kEnd, kEnd}});
+      }
+      const uint32_t e = static_cast<uint32_t>(entries.size());
+      entries.push_back({l, buckets[at].head, at, s, v[k].point});
+      buckets[at].head = e;
       s += std::sqrt(SquaredNorm(v[k].point - v[(k + 1) % v.size()].point));
     }
     perimeter[l] = s;
@@ -198,25 +227,13 @@ std::string TopologyDoubt(const std::vector<ContourLoop>& loops, const ContourSt
     }
   }
   if (entries.empty()) return "";
-  size_t capacity = 16;
-  while (capacity < 2 * entries.size()) capacity *= 2;
-  std::vector<Slot>& table = scratch.table;
-  table.assign(capacity, Slot{});
-  auto slot_of = [&](int64_t i, int64_t j) -> Slot& {
-    uint64_t hash = static_cast<uint64_t>(i) * 0x9E3779B97F4A7C15ull ^
-                    static_cast<uint64_t>(j) * 0xC2B2AE3D27D4EB4Full;
-    size_t at = (hash ^ (hash >> 29)) & (capacity - 1);
-    while (table[at].head != kEnd && (table[at].i != i || table[at].j != j)) {
-      at = (at + 1) & (capacity - 1);
+  // Buckets (di, dj) with dj > 0, or dj == 0 and di > 0: each unordered pair
+  // of adjacent buckets once; pairs within a bucket once by order in it.
+  constexpr int kHalf[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
+  for (Bucket& bucket : buckets) {
+    for (int d = 0; d < 4; ++d) {
+      bucket.neighbours[d] = find(bucket.i + kHalf[d][0], bucket.j + kHalf[d][1]);
     }
-    return table[at];
-  };
-  for (uint32_t e = 0; e < entries.size(); ++e) {
-    Slot& slot = slot_of(entries[e].i, entries[e].j);
-    slot.i = entries[e].i;
-    slot.j = entries[e].j;
-    entries[e].next = slot.head;
-    slot.head = e;
   }
   // A pair is a doubt unless it is two vertices of one loop close along it.
   auto doubt = [&](const Entry& a, const Entry& b) {
@@ -225,9 +242,6 @@ std::string TopologyDoubt(const std::vector<ContourLoop>& loops, const ContourSt
     const double along = std::abs(a.s - b.s);
     return std::min(along, perimeter[a.loop] - along) > 4.0 * h + 2.0 * h;
   };
-  // Buckets (di, dj) with dj > 0, or dj == 0 and di > 0: each unordered pair
-  // of adjacent buckets once; pairs within a bucket once by order in it.
-  constexpr int kHalf[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
   for (const Entry& a : entries) {
     for (uint32_t b = a.next; b != kEnd; b = entries[b].next) {
       if (doubt(a, entries[b])) {
@@ -235,9 +249,9 @@ std::string TopologyDoubt(const std::vector<ContourLoop>& loops, const ContourSt
                             a.p.y, ")");
       }
     }
-    for (const auto& d : kHalf) {
-      const Slot& other = slot_of(a.i + d[0], a.j + d[1]);
-      for (uint32_t b = other.head; b != kEnd; b = entries[b].next) {
+    for (const uint32_t other : buckets[a.bucket].neighbours) {
+      if (other == kEnd) continue;
+      for (uint32_t b = buckets[other].head; b != kEnd; b = entries[b].next) {
         if (doubt(a, entries[b])) {
           return absl::StrCat("the level's loops come within 2h of each other near (", a.p.x, ", ",
                               a.p.y, ")");
@@ -311,16 +325,20 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
   // neighbouring values differ by at most sqrt(2)·h.
   const double margin = 1.05 * std::sqrt(2.0) * grid.h;
   // Cells near a level. A cell crossing level L has an edge from a node
-  // below L to one at or above it, and a node's value exceeds that of the
-  // edge neighbour it was updated from by at most h (the one-sided axis
-  // update; for kExact the distance to the neighbour's own closest point).
-  // So one of the two is within `window` = 2h of L, or is a seed (which
-  // never updates from a neighbour): the Alive nodes with phi in
-  // [L - window, L + margin] and the positive seeds above L - window have a
-  // corner in every crossing cell, and TraceContoursNear visits only their
-  // cells. The grid border is the exception (the padding ring outside it
-  // is below every level): when a border node is at or above L the whole
-  // grid is traced.
+  // a < L to a node b >= L, and unless one of them is a seed (which never
+  // updates from a neighbour) b - a <= h·(1 + 1/16): if a became Alive
+  // first it offered b at most h above its own value (the one-sided axis
+  // update; for kExact the distance to a's own closest point), and b became
+  // Alive first only if b < a + h/16 (the queue's bucket width, see
+  // fast_marcher.cc). So both a and b are within `reach` = 1.125·h of L
+  // (either alone would do): the Alive nodes with phi in [L - reach,
+  // L + reach] and the positive seeds above L - window have a corner in
+  // every crossing cell, and TraceContoursNear visits only their cells.
+  // The grid border is the exception (the padding ring outside it is below
+  // every level): when a border node is at or above L the whole grid is
+  // traced. The nodes kept from one level to the next are those above
+  // L - `window`, with room to spare below reach.
+  const double reach = 1.125 * grid.h;
   const double window = 2.0 * grid.h;
 
   const Clock::time_point init_start = Clock::now();
@@ -363,7 +381,8 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
 
   std::vector<uint32_t> alive_log, near_nodes;
   // Per-level scratch kept for the whole job (see TopologyScratch).
-  std::vector<uint64_t> cell_marks;
+  ContourScratch contour_scratch;
+  std::vector<uint32_t> trace_nodes;
   TopologyScratch topology_scratch;
   std::vector<Contour> previous;
   OuterIndex previous_outers;
@@ -386,22 +405,20 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
     std::erase_if(near_nodes, [&](uint32_t n) { return values[n] < offset - window; });
     near_nodes.insert(near_nodes.end(), alive_log.begin(), alive_log.end());
     alive_log.clear();
-    std::vector<uint32_t> seeds_near;
-    if (offset - window <= largest_seed) {
-      for (uint32_t n : positive_seeds) {
-        if (values[n] >= offset - window) seeds_near.push_back(n);
-      }
-    }
     bool complete = !BorderReaches(marcher, offset);
     std::vector<ContourLoop> loops;
     if (complete) {
-      std::span<const uint32_t> nodes = near_nodes;
-      if (!seeds_near.empty()) {
-        seeds_near.insert(seeds_near.end(), near_nodes.begin(), near_nodes.end());
-        nodes = seeds_near;
+      trace_nodes.clear();
+      if (offset - window <= largest_seed) {
+        for (uint32_t n : positive_seeds) {
+          if (values[n] >= offset - window) trace_nodes.push_back(n);
+        }
       }
-      loops =
-          TraceContoursNear(grid, values, offset, nodes, &contour_stats, &complete, &cell_marks);
+      for (uint32_t n : near_nodes) {
+        if (std::abs(values[n] - offset) <= reach) trace_nodes.push_back(n);
+      }
+      loops = TraceContoursNear(grid, values, offset, trace_nodes, &contour_stats, &complete,
+                                &contour_scratch);
     }
     if (!complete) {
       // The whole grid, with the outside marked (the march leaves it Far).

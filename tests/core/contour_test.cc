@@ -193,6 +193,60 @@ TEST(ContourTest, EveryLayoutGivesTheSameLoops) {
   }
 }
 
+TEST(ContourTest, ScratchKeptBetweenCallsGivesTheSameLoops) {
+  // One ContourScratch through calls on two grids of different widths, at
+  // different levels, and through a call left incomplete: each call must
+  // give the loops a fresh whole-grid trace gives, and leave the cell marks
+  // all zero as documented.
+  const Grid a = MakeGrid(0, 0, 0.5, 37, 21);
+  const Grid b = MakeGrid(-3, 1, 0.25, 64, 50);
+  auto field = [](Vec2 p) { return std::sin(0.7 * p.x) * std::cos(0.9 * p.y) + 0.05 * p.x; };
+  const auto va = Sample(a, field);
+  const auto vb = Sample(b, field);
+  auto all_nodes = [](const Grid& g) {
+    std::vector<uint32_t> n(g.node_count());
+    for (uint32_t k = 0; k < n.size(); ++k) n[k] = k;
+    return n;
+  };
+  ContourScratch scratch;
+  struct Call {
+    const Grid* grid;
+    const std::vector<double>* values;
+    double level;
+    bool partial;  // hand in only the first half of the nodes
+  };
+  const Call calls[] = {{&a, &va, 0.3, false},
+                        {&b, &vb, -0.2, false},
+                        {&a, &va, 0.3, true},
+                        {&a, &va, -0.5, false},
+                        {&b, &vb, 0.0, false}};
+  for (const Call& c : calls) {
+    std::vector<uint32_t> nodes = all_nodes(*c.grid);
+    if (c.partial) nodes.resize(nodes.size() / 2);
+    bool complete = !c.partial;
+    const auto traced = TraceContoursNear(*c.grid, NodeView<double>(*c.values, *c.grid), c.level,
+                                          nodes, nullptr, &complete, &scratch);
+    for (uint64_t word : scratch.cell_marks) ASSERT_EQ(word, 0u);
+    if (c.partial) {
+      EXPECT_FALSE(complete) << "half the nodes leave chains open at " << c.level;
+      continue;
+    }
+    EXPECT_TRUE(complete);
+    const auto expected = TraceContours(*c.grid, *c.values, c.level);
+    ASSERT_FALSE(expected.empty());
+    ASSERT_EQ(traced.size(), expected.size()) << c.level;
+    for (size_t k = 0; k < traced.size(); ++k) {
+      ASSERT_EQ(traced[k].vertices.size(), expected[k].vertices.size());
+      EXPECT_EQ(traced[k].signed_area, expected[k].signed_area);
+      for (size_t v = 0; v < traced[k].vertices.size(); ++v) {
+        EXPECT_EQ(traced[k].vertices[v].point, expected[k].vertices[v].point);
+        EXPECT_EQ(traced[k].vertices[v].below, expected[k].vertices[v].below);
+        EXPECT_EQ(traced[k].vertices[v].above, expected[k].vertices[v].above);
+      }
+    }
+  }
+}
+
 TEST(ContourTest, NonFiniteValuesAreFarAboveOrBelow) {
   const Grid g = MakeGrid(0, 0, 1.0, 5, 5);
   std::vector<double> v(25, -std::numeric_limits<double>::infinity());

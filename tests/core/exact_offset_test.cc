@@ -12,10 +12,13 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <limits>
 #include <numbers>
 #include <vector>
 
 #include "core/contour.h"
+#include "core/fast_marcher.h"
+#include "core/initialization.h"
 #include "core/toolpath.h"
 #include "tests/testing/fixtures.h"
 
@@ -330,6 +333,40 @@ TEST(ExactOffsetTest, OutputDoesNotDependOnTheGrid) {
     const Job coarse = RunExact(c.pocket, c.r, c.s, 2.0);
     for (double h : {1.0, 0.5}) {
       ExpectSameOutput(coarse, RunExact(c.pocket, c.r, c.s, h), c.name);
+    }
+  }
+}
+
+TEST(ExactOffsetTest, ProjectorKeepsNoStateBetweenLoops) {
+  // Project reuses its working memory from call to call: the loops of two
+  // levels projected one after another, twice over, through one projector
+  // must each come out as they do from a fresh projector.
+  const Boundary b = Boundary::Build(ThreeIslands(), 1e-3);
+  const Grid g = GridFor(b.bounds(), 1.0);
+  FastMarcher marcher(g, Scheme::kExact, b.features());
+  for (const InitialNode& n : InitializeNearBoundary(b, g, 1.0)) {
+    marcher.Seed(n.node, n.value, n.feature, n.t);
+  }
+  ASSERT_TRUE(marcher.MarchUntil(std::numeric_limits<double>::infinity()));
+  std::vector<std::pair<double, ContourLoop>> loops;
+  for (const double level : {4.0, 11.0}) {
+    for (ContourLoop& loop : TraceContours(g, marcher.values(), level)) {
+      loops.emplace_back(level, std::move(loop));
+    }
+  }
+  ASSERT_GE(loops.size(), 4u);
+  OffsetProjector shared(b, g.h, 1e-3);
+  for (int round = 0; round < 2; ++round) {
+    for (const auto& [level, loop] : loops) {
+      OffsetProjector fresh(b, g.h, 1e-3);
+      const Contour want =
+          fresh.Project(loop, level, marcher.features(), marcher.feature_params(), nullptr);
+      const Contour got =
+          shared.Project(loop, level, marcher.features(), marcher.feature_params(), nullptr);
+      ASSERT_GE(want.points.size(), 3u);
+      EXPECT_EQ(got.points, want.points) << "level " << level << " round " << round;
+      EXPECT_EQ(got.segments.size(), want.segments.size());
+      for (const Vec2 p : got.points) EXPECT_NEAR(ThreeIslandsDistance(p), level, kVertexTolerance);
     }
   }
 }

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -616,6 +617,52 @@ TEST(BoundaryTest, NearestAgreesWithBruteForce) {
     ASSERT_NEAR(Distance(PointAt(b.features()[got.feature], got.t), q), got.distance,
                 1e-12 * (1 + want));
   }
+}
+
+TEST(BoundaryTest, NearestWithinIsNearestWhenItIsNearerThanTheLimit) {
+  // The bounded query must give Nearest's point when that point is nearer
+  // than the limit, and nothing otherwise: limits just below and just above
+  // the answer, and far from it. (The spline solver stops at its tolerance,
+  // ~1e-12 relative, by a path that depends on the bound, so limits within
+  // that of the answer may go either way: none is tested.)
+  const Pocket p = MixedPocket(21, 60);
+  ASSERT_TRUE(CheckPocket(p, kTol).empty()) << Describe(CheckPocket(p, kTol));
+  const Boundary b = Boundary::Build(p, kTol);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> ux(-10, 50), uy(-15, 60), scale(0.0, 3.0);
+  int found = 0, none = 0;
+  for (int i = 0; i < 4000; ++i) {
+    const Vec2 q{ux(rng), uy(rng)};
+    const BoundaryPoint want = b.Nearest(q);
+    const double tol = 1e-12 * (1.0 + want.distance);
+    double s = scale(rng);
+    if (std::abs(s - 1.0) < 1e-6) s = 2.0;
+    for (const double limit :
+         {want.distance * (1.0 - 1e-6), want.distance * (1.0 + 1e-6), want.distance * s}) {
+      const std::optional<BoundaryPoint> got = b.NearestWithin(q, limit);
+      ASSERT_EQ(got.has_value(), want.distance < limit) << q.x << "," << q.y << " " << limit;
+      if (!got) {
+        ++none;
+        continue;
+      }
+      ++found;
+      // The feature may differ at a joint, where two are equally near.
+      EXPECT_NEAR(got->distance, want.distance, tol);
+      EXPECT_NEAR(Distance(got->point, want.point), 0.0, 1e-6);
+      EXPECT_NEAR(Distance(PointAt(b.features()[got->feature], got->t), q), got->distance, tol);
+    }
+  }
+  EXPECT_GT(found, 4000);  // both answers were exercised
+  EXPECT_GT(none, 4000);
+  // No limit above zero: nothing is nearer. A non-finite query: NaN, as
+  // Nearest (callers asking "is anything nearer" then see an obstacle).
+  EXPECT_FALSE(b.NearestWithin({1.0, 1.0}, 0.0).has_value());
+  EXPECT_FALSE(b.NearestWithin({1.0, 1.0}, -1.0).has_value());
+  const std::optional<BoundaryPoint> nan =
+      b.NearestWithin({std::numeric_limits<double>::quiet_NaN(), 1.0}, 5.0);
+  ASSERT_TRUE(nan.has_value());
+  EXPECT_TRUE(std::isnan(nan->distance));
+  EXPECT_TRUE(std::isnan(b.Nearest({std::numeric_limits<double>::infinity(), 1.0}).distance));
 }
 
 TEST(BoundaryTest, NearestAgreesWithBruteForceWithMixedScales) {
