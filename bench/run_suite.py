@@ -100,6 +100,7 @@ class Suite:
             self.pin = ["taskset", "-c", str(args.cpu)]
         self.rows = []  # every raw and median row
         self.med = {}  # key -> median row
+        self.same_minute = {}  # (case, size) -> per repeat: scikit-fmm order 2 and ours
 
     # --- ours -------------------------------------------------------------
     def ours_cmd(self, case, scheme, size):
@@ -147,6 +148,11 @@ class Suite:
             peer.extend(self.skfmm_once(case, size))
             for scheme in SCHEMES:
                 ours[scheme].extend(run_json(self.ours_cmd(case, scheme, size)))
+        # Repeat k of each side, for the targets' same-minute ratios.
+        o2_runs = [r for r in peer if r["order"] == 2]
+        self.same_minute[(case, size)] = [
+            {"order2": o2_runs[k], **{scheme: ours[scheme][k] for scheme in SCHEMES}}
+            for k in range(min(len(o2_runs), *(len(ours[s]) for s in SCHEMES)))]
         for scheme in SCHEMES:
             self.finish(("ours", case, scheme, size), ours[scheme])
         return {order: self.finish(("skfmm", case, order, size),
@@ -309,25 +315,47 @@ class Suite:
         def add(name, met, detail):
             t.append({"target": name, "met": bool(met), "detail": detail})
 
+        # The speed ratios are judged as the growth target is: the median of
+        # the ratios of same-minute runs (repeat k of scikit-fmm against
+        # repeat k of ours, run back to back). The ratio of the two sides'
+        # medians is printed too; on this machine it can pair one side's
+        # fast minute with the other's slow one (Speed, in the README).
+        pairs = self.same_minute.get(("fig10", h), [])
+
+        def same_minute(ratio):
+            values = sorted(ratio(p) for p in pairs)
+            return (statistics.median(values), values[0], values[-1]) if values else (0, 0, 0)
+
+        def init_march(r):
+            return r["init_seconds"] + r["march_seconds"]
+
         for scheme, need in (("exact", 10.0), ("multi_stencil", 5.0)):
             o = self.med[("ours", "fig10", scheme, h)]
             rate = o["nodes"] / (o["init_seconds"] + o["march_seconds"])
             march_rate = o["nodes"] / o["march_seconds"]
+            ratio, lo, hi = same_minute(
+                lambda p: p["order2"]["distance_seconds"] / init_march(p[scheme]))
             add(f"march Fig. 10 {o['nodes']:.0f} nodes, {scheme} >= {need:g}x scikit-fmm order 2 "
                 "nodes/s",
-                rate >= need * peer_rate,
-                f"ours {rate / 1e6:.2f} Mnode/s initialization + march ({march_rate / 1e6:.2f} "
-                f"march alone), scikit-fmm order 2 {peer_rate / 1e6:.3f} Mnode/s: "
-                f"{rate / peer_rate:.2f}x ({march_rate / peer_rate:.2f}x march alone)")
+                ratio >= need,
+                f"same-minute pairs {ratio:.2f}x (median of {len(pairs)}, {lo:.2f}-{hi:.2f}x), "
+                f"initialization + march; medians ours {rate / 1e6:.2f} Mnode/s "
+                f"({march_rate / 1e6:.2f} march alone), scikit-fmm order 2 "
+                f"{peer_rate / 1e6:.3f} Mnode/s: {rate / peer_rate:.2f}x "
+                f"({march_rate / peer_rate:.2f}x march alone)")
 
         o = self.med[("ours", "fig10", "exact", h)]
         peer = o2["distance_seconds"] + o2["contour_seconds"]
+        ratio, lo, hi = same_minute(
+            lambda p: (p["order2"]["distance_seconds"] + p["order2"]["contour_seconds"]) /
+            p["exact"]["total_seconds"])
         add("whole job Fig. 10 h = 0.25 (exact) >= 10x faster than scikit-fmm order 2 + "
             "find_contours, at lower error",
-            peer >= 10 * o["total_seconds"] and o["max_error"] < o2["max_error"],
-            f"ours {o['total_seconds']:.4f} s, max vertex error {o['max_error']:.3g}; peer "
-            f"{peer:.4f} s ({o2['distance_seconds']:.4f} + {o2['contour_seconds']:.4f}), max "
-            f"vertex error {o2['max_error']:.3g}: {peer / o['total_seconds']:.2f}x")
+            ratio >= 10 and o["max_error"] < o2["max_error"],
+            f"same-minute pairs {ratio:.2f}x (median of {len(pairs)}, {lo:.2f}-{hi:.2f}x); "
+            f"medians ours {o['total_seconds']:.4f} s, max vertex error {o['max_error']:.3g}; "
+            f"peer {peer:.4f} s ({o2['distance_seconds']:.4f} + {o2['contour_seconds']:.4f}), "
+            f"max vertex error {o2['max_error']:.3g}: {peer / o['total_seconds']:.2f}x")
 
         if ("clipper", "many_islands", "repeated") in self.med:
             o = self.med[("ours", "many_islands", "exact", 0.0)]

@@ -221,10 +221,8 @@ class Tracer {
     for (uint32_t first = 0; first < store_.vertices.size(); ++first) {
       if (seen[first]) continue;
       ContourLoop loop;
-      // Measured first, so that the loop is allocated once at its size (the
-      // walk below, which stops where this one does: each vertex has one
-      // predecessor, so a chain from `first` meets no unseen vertex twice
-      // unless it closes at `first`).
+      // The same walk as below, first only counting, so that the loop is
+      // allocated once at its size.
       size_t length = 0;
       for (uint32_t at = first; at != kNone && !seen[at]; at = store_.next[at]) {
         ++length;
@@ -282,8 +280,12 @@ class Tracer {
   // Vertex ids of the horizontal edges at the bottom (row J) and top (row
   // J + 1) of the current cell row, and of its vertical edges; touched_*
   // list the slots set since they were last cleared.
-  std::vector<uint32_t>&bottom_, &top_, &vertical_;
-  std::vector<uint32_t>&touched_bottom_, &touched_top_, &touched_vertical_;
+  std::vector<uint32_t>& bottom_;
+  std::vector<uint32_t>& top_;
+  std::vector<uint32_t>& vertical_;
+  std::vector<uint32_t>& touched_bottom_;
+  std::vector<uint32_t>& touched_top_;
+  std::vector<uint32_t>& touched_vertical_;
   std::vector<uint8_t>& seen_;  // Loops' per-vertex marks
   int64_t row_ = -2;
 };
