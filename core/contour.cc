@@ -55,8 +55,8 @@ class PaddedField {
 
 // VertexStore appends the vertices of a trace and their successor links.
 struct VertexStore {
-  std::vector<ContourVertex>& vertices;
-  std::vector<uint32_t>& next;
+  std::pmr::vector<ContourVertex>& vertices;
+  std::pmr::vector<uint32_t>& next;
 
   // Add creates the vertex on the edge between padded nodes p and q, whose
   // shifted values vp, vq straddle 0.
@@ -161,8 +161,8 @@ class Tracer {
     const int64_t ci[4] = {I, I + 1, I + 1, I};
     const int64_t cj[4] = {J, J, J + 1, J + 1};
     uint32_t* slot[4] = {&bottom_[I], &vertical_[I + 1], &top_[I], &vertical_[I]};
-    std::vector<uint32_t>* touched[4] = {&touched_bottom_, &touched_vertical_, &touched_top_,
-                                         &touched_vertical_};
+    std::pmr::vector<uint32_t>* touched[4] = {&touched_bottom_, &touched_vertical_, &touched_top_,
+                                              &touched_vertical_};
     const int64_t slot_index[4] = {I, I + 1, I, I};
     uint32_t edge_vertex[4] = {kNone, kNone, kNone, kNone};
     for (int k = 0; k < 4; ++k) {
@@ -216,7 +216,7 @@ class Tracer {
   std::vector<ContourLoop> Loops(bool* complete) {
     if (complete) *complete = true;
     std::vector<ContourLoop> loops;
-    std::vector<uint8_t>& seen = seen_;
+    std::pmr::vector<uint8_t>& seen = seen_;
     seen.assign(store_.vertices.size(), 0);
     for (uint32_t first = 0; first < store_.vertices.size(); ++first) {
       if (seen[first]) continue;
@@ -267,7 +267,7 @@ class Tracer {
     row_ = J;
   }
 
-  static void Clear(std::vector<uint32_t>& slots, std::vector<uint32_t>& touched) {
+  static void Clear(std::pmr::vector<uint32_t>& slots, std::pmr::vector<uint32_t>& touched) {
     for (uint32_t i : touched) slots[i] = kNone;
     touched.clear();
   }
@@ -280,13 +280,13 @@ class Tracer {
   // Vertex ids of the horizontal edges at the bottom (row J) and top (row
   // J + 1) of the current cell row, and of its vertical edges; touched_*
   // list the slots set since they were last cleared.
-  std::vector<uint32_t>& bottom_;
-  std::vector<uint32_t>& top_;
-  std::vector<uint32_t>& vertical_;
-  std::vector<uint32_t>& touched_bottom_;
-  std::vector<uint32_t>& touched_top_;
-  std::vector<uint32_t>& touched_vertical_;
-  std::vector<uint8_t>& seen_;  // Loops' per-vertex marks
+  std::pmr::vector<uint32_t>& bottom_;
+  std::pmr::vector<uint32_t>& top_;
+  std::pmr::vector<uint32_t>& vertical_;
+  std::pmr::vector<uint32_t>& touched_bottom_;
+  std::pmr::vector<uint32_t>& touched_top_;
+  std::pmr::vector<uint32_t>& touched_vertical_;
+  std::pmr::vector<uint8_t>& seen_;  // Loops' per-vertex marks
   int64_t row_ = -2;
 };
 
@@ -325,7 +325,7 @@ std::vector<ContourLoop> TraceContoursNear(const Grid& grid, NodeView<double> va
   // corner of padded cells (i..i+1, j..j+1).
   ContourScratch own;
   ContourScratch& memory = scratch != nullptr ? *scratch : own;
-  std::vector<uint64_t>& marked = memory.cell_marks;
+  std::pmr::vector<uint64_t>& marked = memory.cell_marks;
   if (marked.size() != (cell_count + 63) / 64) marked.assign((cell_count + 63) / 64, 0);
   uint64_t first_word = marked.size(), last_word = 0;
   for (uint32_t n : nodes) {

@@ -26,6 +26,7 @@
 #define POCKETING_CORE_CONTOUR_H_
 
 #include <cstdint>
+#include <memory_resource>
 #include <span>
 #include <vector>
 
@@ -66,13 +67,26 @@ struct ContourStats {
 // business: callers only construct one and pass it, one per thread. The
 // cell marks (one bit per cell) are all zero between calls; a call clears
 // them at a cost in proportion to its nodes.
+// Its memory comes from `memory`, which must outlive it.
 struct ContourScratch {
-  std::vector<uint64_t> cell_marks;
-  std::vector<ContourVertex> vertices;
-  std::vector<uint32_t> next;
-  std::vector<uint32_t> bottom, top, vertical;
-  std::vector<uint32_t> touched_bottom, touched_top, touched_vertical;
-  std::vector<uint8_t> seen;
+  explicit ContourScratch(std::pmr::memory_resource* memory = std::pmr::get_default_resource())
+      : cell_marks(memory),
+        vertices(memory),
+        next(memory),
+        bottom(memory),
+        top(memory),
+        vertical(memory),
+        touched_bottom(memory),
+        touched_top(memory),
+        touched_vertical(memory),
+        seen(memory) {}
+
+  std::pmr::vector<uint64_t> cell_marks;
+  std::pmr::vector<ContourVertex> vertices;
+  std::pmr::vector<uint32_t> next;
+  std::pmr::vector<uint32_t> bottom, top, vertical;
+  std::pmr::vector<uint32_t> touched_bottom, touched_top, touched_vertical;
+  std::pmr::vector<uint8_t> seen;
 };
 
 // TraceContours returns every loop of `values` (one per node of `grid`, in

@@ -54,16 +54,21 @@ double SignedAngle(Vec2 a, Vec2 b) { return std::atan2(Cross(a, b), Dot(a, b)); 
 // Scratch holds the vectors Project fills for every loop; they keep their
 // capacity between calls.
 struct OffsetProjector::Scratch {
-  std::vector<LoopPoint> pts;  // the projected grid vertices
-  std::vector<LoopPoint> seq;  // the same with the breaks inserted
-  std::vector<Vec2> inner;     // one piece's points between its breaks
+  explicit Scratch(std::pmr::memory_resource* memory) : pts(memory), seq(memory), inner(memory) {}
+  std::pmr::vector<LoopPoint> pts;  // the projected grid vertices
+  std::pmr::vector<LoopPoint> seq;  // the same with the breaks inserted
+  std::pmr::vector<Vec2> inner;     // one piece's points between its breaks
 };
 
 OffsetProjector::OffsetProjector(OffsetProjector&&) noexcept = default;
 OffsetProjector::~OffsetProjector() = default;
 
-OffsetProjector::OffsetProjector(const Boundary& boundary, double h, double tolerance)
-    : boundary_(boundary), h_(h), tolerance_(tolerance), scratch_(std::make_unique<Scratch>()) {
+OffsetProjector::OffsetProjector(const Boundary& boundary, double h, double tolerance,
+                                 std::pmr::memory_resource* scratch_memory)
+    : boundary_(boundary),
+      h_(h),
+      tolerance_(tolerance),
+      scratch_(std::make_unique<Scratch>(scratch_memory)) {
   const Box& box = boundary.bounds();
   scale_ = std::max({1.0, box.width(), box.height()});
   const auto features = boundary.features();
@@ -184,8 +189,8 @@ class Projection {
   // Emits the piece of element e from s to the next break `end`, through
   // the reference points `inner` (which only tell the direction), as points
   // (s included, end excluded) and one segment.
-  void EmitPiece(const LoopPoint& s, const LoopPoint& end, const std::vector<Vec2>& inner,
-                 Element e, Contour* out) const {
+  void EmitPiece(const LoopPoint& s, const LoopPoint& end, std::span<const Vec2> inner, Element e,
+                 Contour* out) const {
     const Vec2 a = s.point, z = end.point;
     switch (e.kind) {
       case ElementKind::kChord:
@@ -216,7 +221,7 @@ class Projection {
   // The whole loop is the offset of one element (a circle pocket, a
   // circular island, a closed smooth spline): emit it from the element's own
   // start so that the output does not depend on the grid.
-  bool EmitWholeElement(const std::vector<LoopPoint>& pts, double orientation, Contour* out) const {
+  bool EmitWholeElement(std::span<const LoopPoint> pts, double orientation, Contour* out) const {
     const Element e = pts[0].before;
     if (e.kind != ElementKind::kFeature) return false;
     const Feature& f = features_[e.feature];
@@ -633,7 +638,7 @@ class Projection {
 
   // An arc about c from a to z (same radius up to rounding) in the direction
   // the inner points go.
-  void EmitArc(Vec2 c, Vec2 a, Vec2 z, const std::vector<Vec2>& inner, Contour* out) const {
+  void EmitArc(Vec2 c, Vec2 a, Vec2 z, std::span<const Vec2> inner, Contour* out) const {
     double sweep = 0.0;
     Vec2 prev = a;
     for (Vec2 p : inner) {
@@ -791,7 +796,7 @@ Contour OffsetProjector::Project(const ContourLoop& loop, double level,
   Projection proj(boundary_, corner_at_start_, level, h_, tolerance_, scale_);
 
   // 1. Project every grid vertex.
-  std::vector<LoopPoint>& pts = scratch_->pts;
+  std::pmr::vector<LoopPoint>& pts = scratch_->pts;
   pts.clear();
   pts.reserve(loop.vertices.size());
   for (const ContourVertex& v : loop.vertices) {
@@ -810,7 +815,7 @@ Contour OffsetProjector::Project(const ContourLoop& loop, double level,
   }
 
   // 2. Insert breaks between points on different elements.
-  std::vector<LoopPoint>& seq = scratch_->seq;
+  std::pmr::vector<LoopPoint>& seq = scratch_->seq;
   seq.clear();
   seq.reserve(pts.size() + 16);
   for (size_t k = 0; k < pts.size(); ++k) {
@@ -853,7 +858,7 @@ Contour OffsetProjector::Project(const ContourLoop& loop, double level,
   std::rotate(seq.begin(), seq.begin() + first, seq.end());
   seq.push_back(seq.front());  // close
   size_t start = 0;
-  std::vector<Vec2>& inner = scratch_->inner;
+  std::pmr::vector<Vec2>& inner = scratch_->inner;
   inner.clear();
   for (size_t k = 1; k < seq.size(); ++k) {
     if (!seq[k].is_break) {

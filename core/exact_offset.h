@@ -38,6 +38,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <memory_resource>
 #include <span>
 #include <vector>
 
@@ -60,7 +61,10 @@ class OffsetProjector {
  public:
   // OffsetProjector prepares projection for `boundary` (which must outlive
   // it) on a grid of spacing h with chord tolerance `tolerance`.
-  OffsetProjector(const Boundary& boundary, double h, double tolerance);
+  // Project's working memory comes from `scratch_memory`, which must
+  // outlive the projector.
+  OffsetProjector(const Boundary& boundary, double h, double tolerance,
+                  std::pmr::memory_resource* scratch_memory = std::pmr::get_default_resource());
 
   // Project returns the exact level-`level` contour traced by `loop`.
   // `node_features` and `node_params` are the marcher's per-node features and

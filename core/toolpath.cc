@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <memory_resource>
 #include <span>
 #include <utility>
 
@@ -16,6 +17,7 @@
 #include "core/exact_offset.h"
 #include "core/fast_marcher.h"
 #include "core/initialization.h"
+#include "core/internal/job_memory.h"
 
 namespace pocketing {
 namespace {
@@ -138,6 +140,8 @@ int DropEnclosedDuplicates(std::vector<Contour>& contours) {
 // TopologyScratch is TopologyDoubt's memory, kept from one level to the
 // next so that it is allocated (and its pages faulted in) once per job.
 struct TopologyScratch {
+  explicit TopologyScratch(std::pmr::memory_resource* memory)
+      : entries(memory), buckets(memory), table(memory), perimeter(memory) {}
   struct Entry {
     uint32_t loop;
     uint32_t next;    // the next entry of the same bucket, or kEnd
@@ -150,10 +154,10 @@ struct TopologyScratch {
     uint32_t head;           // its first entry
     uint32_t neighbours[4];  // the buckets at kHalf offsets, or kEnd
   };
-  std::vector<Entry> entries;
-  std::vector<Bucket> buckets;
-  std::vector<uint32_t> table;  // open addressing: bucket index, or kEnd
-  std::vector<double> perimeter;
+  std::pmr::vector<Entry> entries;
+  std::pmr::vector<Bucket> buckets;
+  std::pmr::vector<uint32_t> table;  // open addressing: bucket index, or kEnd
+  std::pmr::vector<double> perimeter;
 };
 
 // TopologyDoubt returns a note when the grid may not have resolved the
@@ -180,17 +184,17 @@ std::string TopologyDoubt(const std::vector<ContourLoop>& loops, const ContourSt
   constexpr uint32_t kEnd = std::numeric_limits<uint32_t>::max();
   const double cell = 2.0 * h;
   const double near2 = cell * cell;
-  std::vector<Entry>& entries = scratch.entries;
+  std::pmr::vector<Entry>& entries = scratch.entries;
   entries.clear();
-  std::vector<double>& perimeter = scratch.perimeter;
+  std::pmr::vector<double>& perimeter = scratch.perimeter;
   perimeter.assign(loops.size(), 0.0);
-  std::vector<Bucket>& buckets = scratch.buckets;
+  std::pmr::vector<Bucket>& buckets = scratch.buckets;
   buckets.clear();
   size_t vertex_count = 0;
   for (const ContourLoop& loop : loops) vertex_count += loop.vertices.size();
   size_t capacity = 16;
   while (capacity < 2 * vertex_count) capacity *= 2;
-  std::vector<uint32_t>& table = scratch.table;
+  std::pmr::vector<uint32_t>& table = scratch.table;
   table.assign(capacity, kEnd);
   // find returns the table position of lattice cell (i, j): its bucket, or
   // the empty position where it would go.
@@ -341,6 +345,14 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
   const double reach = 1.125 * grid.h;
   const double window = 2.0 * grid.h;
 
+  // A large job's per-level scratch (tracer, projector, topology check,
+  // node lists) comes from huge pages, a smaller job's from the heap: see
+  // internal/job_memory.h for why and where the line is.
+  internal::JobMemory job_memory;
+  std::pmr::memory_resource* const scratch = grid.node_count() >= internal::kJobMemoryNodes
+                                                 ? job_memory.resource()
+                                                 : std::pmr::get_default_resource();
+
   const Clock::time_point init_start = Clock::now();
   FastMarcher marcher(grid, options.scheme, boundary.features());
   // The positive seeds that may be near a level (phi >= R - window), for
@@ -375,15 +387,16 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
 
   std::unique_ptr<OffsetProjector> projector;
   if (options.scheme == Scheme::kExact) {
-    projector = std::make_unique<OffsetProjector>(boundary, grid.h, options.tolerance);
+    projector = std::make_unique<OffsetProjector>(boundary, grid.h, options.tolerance, scratch);
   }
   ProjectionStats projection_stats;
 
-  std::vector<uint32_t> alive_log, near_nodes;
+  std::vector<uint32_t> alive_log;
+  std::pmr::vector<uint32_t> near_nodes(scratch);
   // Per-level scratch kept for the whole job (see TopologyScratch).
-  ContourScratch contour_scratch;
-  std::vector<uint32_t> trace_nodes;
-  TopologyScratch topology_scratch;
+  ContourScratch contour_scratch(scratch);
+  std::pmr::vector<uint32_t> trace_nodes(scratch);
+  TopologyScratch topology_scratch(scratch);
   std::vector<Contour> previous;
   OuterIndex previous_outers;
   for (uint32_t k = 0; options.max_levels == 0 || k < options.max_levels; ++k) {

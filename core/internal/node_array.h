@@ -25,6 +25,58 @@
 namespace pocketing {
 namespace internal {
 
+// kHugePage is the size of a transparent huge page (x86-64, and arm64 with
+// 4 KiB pages).
+inline constexpr size_t kHugePage = size_t{2} << 20;
+
+// MapZeroed returns `bytes` (> 0) of zero-filled memory straight from the
+// kernel and sets *mapped to the length to give Unmap. From kHugePage up
+// the mapping is 2 MiB-aligned and rounded up to whole huge pages, and
+// hinted MADV_HUGEPAGE: a huge page only backs a 2 MiB-aligned 2 MiB range
+// of the mapping, and an unaligned start or end would be faulted 4 KiB at a
+// time (up to 511 faults each; on a virtual machine a fault can cost tens
+// of microseconds). The rounding is virtual until touched and at most 2
+// MiB. Throws std::bad_alloc when the kernel refuses.
+inline void* MapZeroed(size_t bytes, size_t* mapped) {
+#if defined(__linux__)
+  if (bytes < kHugePage) {
+    void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED) throw std::bad_alloc();
+    *mapped = bytes;
+    return p;
+  }
+  bytes = (bytes + kHugePage - 1) / kHugePage * kHugePage;
+  void* p =
+      mmap(nullptr, bytes + kHugePage, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (p == MAP_FAILED) throw std::bad_alloc();
+  const uintptr_t at = reinterpret_cast<uintptr_t>(p);
+  const uintptr_t aligned = (at + kHugePage - 1) / kHugePage * kHugePage;
+  if (aligned > at) munmap(p, aligned - at);
+  if (aligned + bytes < at + bytes + kHugePage) {
+    munmap(reinterpret_cast<void*>(aligned + bytes), at + kHugePage - aligned);
+  }
+  // Only a hint: without transparent huge pages the memory works the same.
+  madvise(reinterpret_cast<void*>(aligned), bytes, MADV_HUGEPAGE);
+  *mapped = bytes;
+  return reinterpret_cast<void*>(aligned);
+#else
+  void* p = std::calloc(bytes, 1);
+  if (p == nullptr) throw std::bad_alloc();
+  *mapped = bytes;
+  return p;
+#endif
+}
+
+// Unmap returns memory from MapZeroed (`mapped` as it set it).
+inline void Unmap(void* p, size_t mapped) {
+#if defined(__linux__)
+  munmap(p, mapped);
+#else
+  (void)mapped;
+  std::free(p);
+#endif
+}
+
 // NodeArray is a fixed-size array of trivially copyable T whose elements all
 // start with every byte zero. Movable, not copyable. Allocation failure
 // throws std::bad_alloc, as std::vector would.
@@ -36,37 +88,7 @@ class NodeArray {
   NodeArray() = default;
   explicit NodeArray(size_t size) : size_(size) {
     if (size == 0) return;
-    bytes_ = size * sizeof(T);
-#if defined(__linux__)
-    if (bytes_ < kHugePage) {
-      void* p = mmap(nullptr, bytes_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-      if (p == MAP_FAILED) throw std::bad_alloc();
-      data_ = static_cast<T*>(p);
-      return;
-    }
-    // A huge page only backs a 2 MiB-aligned 2 MiB range of the mapping: an
-    // unaligned start or end would be faulted 4 KiB at a time (up to 511
-    // faults each, and on a virtual machine a fault can cost tens of
-    // microseconds). So the mapping is 2 MiB-aligned (over-map, trim) and
-    // its length rounded up to whole huge pages; the rounding is virtual
-    // until touched and at most 2 MiB per array.
-    bytes_ = (bytes_ + kHugePage - 1) / kHugePage * kHugePage;
-    void* p = mmap(nullptr, bytes_ + kHugePage, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS,
-                   -1, 0);
-    if (p == MAP_FAILED) throw std::bad_alloc();
-    const uintptr_t at = reinterpret_cast<uintptr_t>(p);
-    const uintptr_t aligned = (at + kHugePage - 1) / kHugePage * kHugePage;
-    if (aligned > at) munmap(p, aligned - at);
-    if (aligned + bytes_ < at + bytes_ + kHugePage) {
-      munmap(reinterpret_cast<void*>(aligned + bytes_), at + kHugePage - aligned);
-    }
-    // Only a hint: without transparent huge pages the array works the same.
-    madvise(reinterpret_cast<void*>(aligned), bytes_, MADV_HUGEPAGE);
-    data_ = reinterpret_cast<T*>(aligned);
-#else
-    data_ = static_cast<T*>(std::calloc(size, sizeof(T)));
-    if (data_ == nullptr) throw std::bad_alloc();
-#endif
+    data_ = static_cast<T*>(MapZeroed(size * sizeof(T), &bytes_));
   }
   ~NodeArray() { Release(); }
   NodeArray(const NodeArray&) = delete;
@@ -98,15 +120,9 @@ class NodeArray {
   size_t bytes() const { return bytes_; }
 
  private:
-  static constexpr size_t kHugePage = size_t{2} << 20;
-
   void Release() {
     if (data_ == nullptr) return;
-#if defined(__linux__)
-    munmap(data_, bytes_);
-#else
-    std::free(data_);
-#endif
+    Unmap(data_, bytes_);
     data_ = nullptr;
   }
 

@@ -19,6 +19,7 @@
 #include "core/contour.h"
 #include "core/fast_marcher.h"
 #include "core/initialization.h"
+#include "core/internal/job_memory.h"
 #include "core/toolpath.h"
 #include "tests/testing/fixtures.h"
 
@@ -335,6 +336,17 @@ TEST(ExactOffsetTest, OutputDoesNotDependOnTheGrid) {
       ExpectSameOutput(coarse, RunExact(c.pocket, c.r, c.s, h), c.name);
     }
   }
+}
+
+TEST(ExactOffsetTest, LargeJobsScratchInHugePagesGivesTheSameOutput) {
+  // From internal::kJobMemoryNodes nodes up a job's per-level scratch comes
+  // from a huge-page arena instead of the heap: the output must not change.
+  const Job heap = RunExact(testing::Fig10Pocket(), 11, 22, 0.5);
+  const Job arena = RunExact(testing::Fig10Pocket(), 11, 22, 0.3);
+  ASSERT_LT(heap.summary.grid.node_count(), internal::kJobMemoryNodes);
+  ASSERT_GE(arena.summary.grid.node_count(), internal::kJobMemoryNodes);
+  ASSERT_EQ(arena.levels.size(), 5u);
+  ExpectSameOutput(heap, arena, "fig10 heap / arena");
 }
 
 TEST(ExactOffsetTest, ProjectorKeepsNoStateBetweenLoops) {
