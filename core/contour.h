@@ -64,10 +64,10 @@ struct ContourStats {
 // next so that repeated calls on one grid allocate it and fault it in once
 // rather than once per call (on a virtual machine a fresh page costs about
 // as much as tracing a few hundred cells). Its members are the tracer's
-// business: callers only construct one and pass it, one per thread. The
-// cell marks (one bit per cell) are all zero between calls; a call clears
-// them at a cost in proportion to its nodes.
-// Its memory comes from `memory`, which must outlive it.
+// business: callers only construct one (its memory from `memory`, which
+// must outlive it) and pass it, one per thread. The cell marks (one bit per
+// cell) are all zero between calls; a call clears them at a cost in
+// proportion to its nodes.
 struct ContourScratch {
   explicit ContourScratch(std::pmr::memory_resource* memory = std::pmr::get_default_resource())
       : cell_marks(memory),
