@@ -20,6 +20,7 @@
 #ifndef POCKETING_CORE_INTERNAL_JOB_MEMORY_H_
 #define POCKETING_CORE_INTERNAL_JOB_MEMORY_H_
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <memory_resource>
@@ -32,22 +33,20 @@ namespace pocketing::internal {
 // from a JobMemory.
 inline constexpr uint64_t kJobMemoryNodes = uint64_t{1} << 21;
 
-// HugePageResource hands out 2 MiB-aligned mappings (MapZeroed) rounded up
-// to whole huge pages and returns them to the kernel on deallocation. The
-// upstream of JobMemory's arena.
+// HugePageResource hands out 2 MiB-aligned huge-page mappings (MapZeroed
+// of at least kHugePage bytes) and returns them to the kernel on
+// deallocation. The upstream of JobMemory's arena.
 class HugePageResource final : public std::pmr::memory_resource {
  private:
   void* do_allocate(size_t bytes, size_t /*alignment, at most a page*/) override {
-    size_t mapped = 0;
-    return MapZeroed(RoundedUp(bytes), &mapped);
+    return MapZeroed(std::max(bytes, kHugePage));
   }
   void do_deallocate(void* p, size_t bytes, size_t /*alignment*/) override {
-    Unmap(p, RoundedUp(bytes));
+    Unmap(p, std::max(bytes, kHugePage));
   }
   bool do_is_equal(const std::pmr::memory_resource& other) const noexcept override {
     return this == &other;
   }
-  static size_t RoundedUp(size_t bytes) { return (bytes + kHugePage - 1) / kHugePage * kHugePage; }
 };
 
 // JobMemory is a monotonic arena over huge pages: allocation bumps a pointer,

@@ -29,23 +29,28 @@ namespace internal {
 // 4 KiB pages).
 inline constexpr size_t kHugePage = size_t{2} << 20;
 
+// MappedBytes returns the length MapZeroed maps for `bytes`: `bytes` below
+// kHugePage, whole huge pages from there up.
+inline size_t MappedBytes(size_t bytes) {
+  return bytes < kHugePage ? bytes : (bytes + kHugePage - 1) / kHugePage * kHugePage;
+}
+
 // MapZeroed returns `bytes` (> 0) of zero-filled memory straight from the
-// kernel and sets *mapped to the length to give Unmap. From kHugePage up
+// kernel; give Unmap the same `bytes`. From kHugePage up
 // the mapping is 2 MiB-aligned and rounded up to whole huge pages, and
 // hinted MADV_HUGEPAGE: a huge page only backs a 2 MiB-aligned 2 MiB range
 // of the mapping, and an unaligned start or end would be faulted 4 KiB at a
 // time (up to 511 faults each; on a virtual machine a fault can cost tens
 // of microseconds). The rounding is virtual until touched and at most 2
 // MiB. Throws std::bad_alloc when the kernel refuses.
-inline void* MapZeroed(size_t bytes, size_t* mapped) {
+inline void* MapZeroed(size_t bytes) {
 #if defined(__linux__)
   if (bytes < kHugePage) {
     void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
     if (p == MAP_FAILED) throw std::bad_alloc();
-    *mapped = bytes;
     return p;
   }
-  bytes = (bytes + kHugePage - 1) / kHugePage * kHugePage;
+  bytes = MappedBytes(bytes);
   void* p =
       mmap(nullptr, bytes + kHugePage, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
   if (p == MAP_FAILED) throw std::bad_alloc();
@@ -57,22 +62,20 @@ inline void* MapZeroed(size_t bytes, size_t* mapped) {
   }
   // Only a hint: without transparent huge pages the memory works the same.
   madvise(reinterpret_cast<void*>(aligned), bytes, MADV_HUGEPAGE);
-  *mapped = bytes;
   return reinterpret_cast<void*>(aligned);
 #else
   void* p = std::calloc(bytes, 1);
   if (p == nullptr) throw std::bad_alloc();
-  *mapped = bytes;
   return p;
 #endif
 }
 
-// Unmap returns memory from MapZeroed (`mapped` as it set it).
-inline void Unmap(void* p, size_t mapped) {
+// Unmap returns memory from MapZeroed(bytes).
+inline void Unmap(void* p, size_t bytes) {
 #if defined(__linux__)
-  munmap(p, mapped);
+  munmap(p, MappedBytes(bytes));
 #else
-  (void)mapped;
+  (void)bytes;
   std::free(p);
 #endif
 }
@@ -88,7 +91,8 @@ class NodeArray {
   NodeArray() = default;
   explicit NodeArray(size_t size) : size_(size) {
     if (size == 0) return;
-    data_ = static_cast<T*>(MapZeroed(size * sizeof(T), &bytes_));
+    bytes_ = MappedBytes(size * sizeof(T));
+    data_ = static_cast<T*>(MapZeroed(size * sizeof(T)));
   }
   ~NodeArray() { Release(); }
   NodeArray(const NodeArray&) = delete;
