@@ -31,7 +31,9 @@
 // libraries); bytes_per_node is (peak - baseline) over the grid's nodes.
 //
 // Usage: speed_bench --case point_source --scheme S --side N
-//        speed_bench --case fig10|many_islands --scheme S [--h H]
+//        speed_bench --case fig10|many_islands --scheme S [--h H] [--one-thread]
+// --one-thread builds every level on the marching thread
+// (ToolpathOptions::level_thread_nodes = UINT64_MAX): the job on one core.
 
 #include <time.h>
 
@@ -130,13 +132,14 @@ Measure RunPointSource(Scheme scheme, uint32_t side) {
   return m;
 }
 
-Measure RunPocket(const std::string& name, Scheme scheme, double h) {
+Measure RunPocket(const std::string& name, Scheme scheme, double h, bool one_thread) {
   Measure m;
   m.case_name = name;
   m.scheme = scheme;
   Pocket pocket;
   std::function<double(Vec2)> exact;
   ToolpathOptions o;
+  if (one_thread) o.level_thread_nodes = std::numeric_limits<uint64_t>::max();
   o.scheme = scheme;
   o.grid_resolution = h;
   if (name == "fig10") {
@@ -206,7 +209,7 @@ bool ParseScheme(const char* s, Scheme* out) {
 int Usage() {
   std::fprintf(stderr,
                "usage: speed_bench --case point_source --scheme S --side N\n"
-               "       speed_bench --case fig10|many_islands --scheme S [--h H]\n");
+               "       speed_bench --case fig10|many_islands --scheme S [--h H] [--one-thread]\n");
   return 2;
 }
 
@@ -215,6 +218,7 @@ int Main(int argc, char** argv) {
   Scheme scheme = Scheme::kExact;
   double h = 0.0;
   long side = 0;
+  bool one_thread = false;
   for (int i = 1; i < argc; ++i) {
     const bool has_value = i + 1 < argc;
     if (!std::strcmp(argv[i], "--case") && has_value) {
@@ -225,6 +229,8 @@ int Main(int argc, char** argv) {
       h = std::atof(argv[++i]);
     } else if (!std::strcmp(argv[i], "--side") && has_value) {
       side = std::atol(argv[++i]);
+    } else if (!std::strcmp(argv[i], "--one-thread")) {
+      one_thread = true;
     } else {
       return Usage();
     }
@@ -236,7 +242,7 @@ int Main(int argc, char** argv) {
     m = RunPointSource(scheme, static_cast<uint32_t>(side));
   } else if (case_name == "fig10" || case_name == "many_islands") {
     if (!(h >= 0.0)) return Usage();
-    m = RunPocket(case_name, scheme, h);
+    m = RunPocket(case_name, scheme, h, one_thread);
   } else {
     return Usage();
   }

@@ -55,8 +55,8 @@ struct ProjectionStats {
 };
 
 // OffsetProjector projects a job's contours onto exact offsets. Build one per
-// job (it caches which joints are corners); Project() is const and
-// thread-safe.
+// job (it caches which joints are corners) and use it from one thread at a
+// time (see Project).
 class OffsetProjector {
  public:
   // OffsetProjector prepares projection for `boundary` (which must outlive

@@ -5,11 +5,15 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <limits>
 #include <memory>
 #include <memory_resource>
+#include <optional>
 #include <span>
+#include <system_error>
 #include <utility>
+#include <vector>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
@@ -18,6 +22,7 @@
 #include "core/fast_marcher.h"
 #include "core/initialization.h"
 #include "core/internal/job_memory.h"
+#include "core/internal/level_thread.h"
 
 namespace pocketing {
 namespace {
@@ -284,6 +289,138 @@ bool BorderReaches(const FastMarcher& marcher, double level) {
   return false;
 }
 
+// NeighbourhoodMax returns the largest value among `nodes` and their eight
+// neighbours on the grid (+inf when one is Far).
+double NeighbourhoodMax(const Grid& grid, NodeView<double> values,
+                        std::span<const uint32_t> nodes) {
+  double largest = -std::numeric_limits<double>::infinity();
+  const uint32_t w = grid.width, h = grid.height;
+  for (uint32_t n : nodes) {
+    const uint32_t i = n % w, j = n / w;
+    for (uint32_t jj = j > 0 ? j - 1 : j; jj <= j + 1 && jj < h; ++jj) {
+      for (uint32_t ii = i > 0 ? i - 1 : i; ii <= i + 1 && ii < w; ++ii) {
+        largest = std::max(largest, values.at(ii, jj));
+      }
+    }
+  }
+  return largest;
+}
+
+// LevelTrace is one level as the march hands it on: where its loops are.
+struct LevelTrace {
+  uint32_t index = 0;
+  double offset = 0.0;
+  // whole_grid is set when a border node is at or above the level: the
+  // whole grid is then traced, with the outside marked (the march leaves it
+  // Far), on the marching thread while the march waits.
+  bool whole_grid = false;
+  // nodes are the nodes whose cells hold every crossing of the level (see
+  // GenerateToolpath).
+  std::pmr::vector<uint32_t> nodes;
+  // ready is a march limit past which every node the tracer reads (`nodes`
+  // and their eight neighbours) is Alive, and so never written again: the
+  // largest value among them now, +inf when one is still Far. A node below
+  // a limit cannot stay Trial once MarchUntil(limit) returns.
+  double ready = 0.0;
+};
+
+// LevelBuilder makes OffsetLevels from the march's field: it traces a level,
+// projects its loops (kExact), checks its topology and finds each contour's
+// parent in the level before. It keeps its working memory and the previous
+// level from one level to the next, so levels go through it in order and one
+// thread at a time.
+class LevelBuilder {
+ public:
+  LevelBuilder(const Boundary& boundary, const ToolpathOptions& options, const FastMarcher& marcher,
+               std::pmr::memory_resource* scratch)
+      : grid_(marcher.grid()),
+        marcher_(marcher),
+        contour_scratch_(scratch),
+        topology_scratch_(scratch) {
+    if (options.scheme == Scheme::kExact) {
+      projector_.emplace(boundary, grid_.h, options.tolerance, scratch);
+    }
+  }
+
+  // Near traces `trace` from its nodes, or returns nullopt when a crossing
+  // cell had no corner among them (the whole grid must then be traced).
+  std::optional<OffsetLevel> Near(const LevelTrace& trace) {
+    const Clock::time_point start = Clock::now();
+    ContourStats stats;
+    bool complete = true;
+    std::vector<ContourLoop> loops = TraceContoursNear(
+        grid_, marcher_.values(), trace.offset, trace.nodes, &stats, &complete, &contour_scratch_);
+    std::optional<OffsetLevel> level;
+    if (complete) level = Finish(trace.index, trace.offset, loops, stats);
+    seconds_ += SecondsSince(start);
+
+    return level;
+  }
+
+  // WholeGrid traces level `index` at `offset` over the whole grid. The
+  // march must be paused and its outside marked (FastMarcher::MarkOutside).
+  OffsetLevel WholeGrid(uint32_t index, double offset) {
+    const Clock::time_point start = Clock::now();
+    ContourStats stats;
+    std::vector<ContourLoop> loops = TraceContours(grid_, marcher_.values(), offset, &stats);
+    OffsetLevel level = Finish(index, offset, loops, stats);
+    seconds_ += SecondsSince(start);
+    return level;
+  }
+
+  // seconds is the time spent in Near and WholeGrid.
+  double seconds() const { return seconds_; }
+  const ProjectionStats& projection_stats() const { return projection_stats_; }
+
+ private:
+  OffsetLevel Finish(uint32_t index, double offset, const std::vector<ContourLoop>& loops,
+                     const ContourStats& stats) {
+    OffsetLevel level;
+    level.index = index;
+    level.offset = offset;
+    for (const ContourLoop& loop : loops) {
+      Contour contour;
+      if (projector_) {
+        contour = projector_->Project(loop, offset, marcher_.features(), marcher_.feature_params(),
+                                      &projection_stats_);
+      }
+      if (contour.points.size() < 3) {
+        contour = Contour{};
+        contour.points.reserve(loop.vertices.size());
+        for (const ContourVertex& v : loop.vertices) contour.points.push_back(v.point);
+      }
+      contour.is_hole = loop.signed_area < 0.0;
+      level.contours.push_back(std::move(contour));
+    }
+    level.topology_note = TopologyDoubt(loops, stats, grid_.h, topology_scratch_);
+    if (projector_) {
+      if (const int dropped = DropEnclosedDuplicates(level.contours); dropped > 0) {
+        absl::StrAppend(&level.topology_note, level.topology_note.empty() ? "" : "; ", dropped,
+                        " loop(s) the grid cut off an acute corner merged back");
+      }
+    }
+    for (Contour& contour : level.contours) {
+      if (index > 0) contour.parent = FindParent(previous_outers_, previous_, contour.points[0]);
+    }
+    level.topology_unresolved = !level.topology_note.empty();
+    previous_ = level.contours;
+    previous_outers_ = IndexOuters(previous_);
+    return level;
+  }
+
+  const Grid grid_;
+  const FastMarcher& marcher_;
+  std::optional<OffsetProjector> projector_;
+  ProjectionStats projection_stats_;
+  ContourScratch contour_scratch_;
+  TopologyScratch topology_scratch_;
+  std::vector<Contour> previous_;
+  OuterIndex previous_outers_;
+  double seconds_ = 0.0;
+};
+
+using LevelThread = internal::LevelThread<LevelTrace, OffsetLevel>;
+
 }  // namespace
 
 const char* SchemeName(Scheme scheme) {
@@ -347,11 +484,15 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
 
   // A large job's per-level scratch (tracer, projector, topology check,
   // node lists) comes from huge pages, a smaller job's from the heap: see
-  // internal/job_memory.h for why and where the line is.
-  internal::JobMemory job_memory;
-  std::pmr::memory_resource* const scratch = grid.node_count() >= internal::kJobMemoryNodes
-                                                 ? job_memory.resource()
-                                                 : std::pmr::get_default_resource();
+  // internal/job_memory.h for why and where the line is. The marching
+  // thread and the level builder each have their own (an arena is not
+  // thread-safe).
+  const bool large = grid.node_count() >= internal::kJobMemoryNodes;
+  internal::JobMemory march_memory, builder_memory;
+  std::pmr::memory_resource* const march_scratch =
+      large ? march_memory.resource() : std::pmr::get_default_resource();
+  std::pmr::memory_resource* const builder_scratch =
+      large ? builder_memory.resource() : std::pmr::get_default_resource();
 
   const Clock::time_point init_start = Clock::now();
   FastMarcher marcher(grid, options.scheme, boundary.features());
@@ -385,92 +526,194 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
   }
   summary.initialize_seconds = SecondsSince(init_start);
 
-  std::unique_ptr<OffsetProjector> projector;
-  if (options.scheme == Scheme::kExact) {
-    projector = std::make_unique<OffsetProjector>(boundary, grid.h, options.tolerance, scratch);
+  LevelBuilder builder(boundary, options, marcher, builder_scratch);
+  // From options.level_thread_nodes up, levels are built on a second thread
+  // while this one marches on (LevelThread); without a thread to be had,
+  // here. Either way the same levels come out: a level's nodes are chosen
+  // here from final values, and the builder reads only final values.
+  std::optional<LevelThread> level_thread;
+  if (grid.node_count() >= options.level_thread_nodes) {
+    try {
+      level_thread.emplace([&builder](const LevelTrace& trace) { return builder.Near(trace); });
+    } catch (const std::system_error&) {
+      // Built here, level by level.
+    }
   }
-  ProjectionStats projection_stats;
 
+  const NodeView<double> values = marcher.values();
   std::vector<uint32_t> alive_log;
-  std::pmr::vector<uint32_t> near_nodes(scratch);
-  // Per-level scratch kept for the whole job (see TopologyScratch).
-  ContourScratch contour_scratch(scratch);
-  std::pmr::vector<uint32_t> trace_nodes(scratch);
-  TopologyScratch topology_scratch(scratch);
-  std::vector<Contour> previous;
-  OuterIndex previous_outers;
-  for (uint32_t k = 0; options.max_levels == 0 || k < options.max_levels; ++k) {
+  std::pmr::vector<uint32_t> near_nodes(march_scratch);
+  std::vector<std::pmr::vector<uint32_t>> spare_node_lists;  // back from the builder
+  double sink_seconds = 0.0;
+  bool sink_stopped = false;
+  auto emit = [&](OffsetLevel&& level) {
+    const Clock::time_point start = Clock::now();
+    ++summary.level_count;
+    const bool go_on = sink(std::move(level));
+    sink_seconds += SecondsSince(start);
+    if (!go_on) sink_stopped = true;
+    return go_on;
+  };
+  // BuildHere builds `trace` on this thread (the builder must be idle).
+  auto build_here = [&](LevelTrace& trace) {
+    std::optional<OffsetLevel> level;
+    if (!trace.whole_grid) level = builder.Near(trace);
+    if (!level) {
+      marcher.MarkOutside();
+      level = builder.WholeGrid(trace.index, trace.offset);
+    }
+    spare_node_lists.push_back(std::move(trace.nodes));
+    return emit(std::move(*level));
+  };
+  // The level the thread could not trace, until the march pauses.
+  std::optional<LevelThread::Finished> stalled;
+  // Deliver hands the levels the thread has finished to the sink, in order;
+  // one it could not trace is traced whole here when the march is paused
+  // (`paused`), else kept for the next call. False once the sink said stop.
+  auto deliver = [&](bool paused) {
+    if (!level_thread) return true;
+    while (true) {
+      if (stalled) {
+        if (!paused) return true;
+        const bool go_on = build_here(stalled->job);
+        stalled.reset();
+        level_thread->Resume();
+        if (!go_on) return false;
+      }
+      std::vector<LevelThread::Finished> finished = level_thread->TakeFinished();
+      if (finished.empty()) return true;
+      for (LevelThread::Finished& f : finished) {
+        if (!f.level) {
+          stalled = std::move(f);  // the last: the thread waits after it
+          break;
+        }
+        spare_node_lists.push_back(std::move(f.job.nodes));
+        if (!emit(std::move(*f.level))) return false;
+      }
+      if (!stalled) return true;
+    }
+  };
+  // DrainThread waits for every level handed to the thread, and delivers it.
+  auto drain_thread = [&]() {
+    while (level_thread) {
+      if (!deliver(true)) return false;  // first: a stalled level holds the thread
+      if (level_thread->outstanding() == 0) return true;
+      level_thread->WaitForFinished();
+    }
+    return true;
+  };
+  // Polled while marching: levels finished meanwhile go out at once.
+  const StopRequested poll = [&]() { return !deliver(false) || (stop && stop()); };
+  const StopRequested& march_stop = level_thread ? poll : stop;
+  // HandOn gives a collected level to the thread, or builds a whole-grid
+  // one here once every earlier level is out. False once the sink said stop.
+  auto hand_on = [&](LevelTrace&& trace) {
+    if (!trace.whole_grid) {
+      level_thread->Submit(std::move(trace));
+      return true;
+    }
+    return drain_thread() && build_here(trace);
+  };
+  // Levels collected whose nodes the march has not yet passed (LevelTrace::
+  // ready), in order.
+  std::deque<LevelTrace> waiting;
+
+  auto cancelled = [&]() -> absl::StatusOr<ToolpathSummary> {
+    if (sink_stopped) return absl::CancelledError("stopped by the level sink");
+    return absl::CancelledError("stopped while marching");
+  };
+  double collect_seconds = 0.0;  // choosing each level's nodes, here
+  uint32_t k = 0;
+  while (options.max_levels == 0 || k < options.max_levels) {
     const double offset = options.tool_radius + k * options.stepover;
-    const Clock::time_point march_start = Clock::now();
-    marcher.LogAliveFrom(&alive_log, offset - window);
-    const bool marched = marcher.MarchUntil(offset + margin, stop);
-    marcher.LogAliveFrom(nullptr, 0.0);
-    summary.march_seconds += SecondsSince(march_start);
-    if (!marched || (stop && stop())) return absl::CancelledError("stopped while marching");
+    // March to the level, handing on the waiting levels the march passes on
+    // the way.
+    while (true) {
+      const double target =
+          waiting.empty() ? offset + margin : std::min(offset + margin, waiting.front().ready);
+      const Clock::time_point march_start = Clock::now();
+      const double sink_before = sink_seconds;
+      marcher.LogAliveFrom(&alive_log, offset - window);
+      const bool marched = marcher.MarchUntil(target, march_stop);
+      marcher.LogAliveFrom(nullptr, 0.0);
+      summary.march_seconds += SecondsSince(march_start) - (sink_seconds - sink_before);
+      if (!marched || sink_stopped || (stop && stop()) || !deliver(true)) return cancelled();
+      while (!waiting.empty() && (waiting.front().ready <= target || marcher.done())) {
+        LevelTrace trace = std::move(waiting.front());
+        waiting.pop_front();
+        if (!hand_on(std::move(trace))) return cancelled();
+      }
+      if (!(target < offset + margin)) break;
+    }
     if (marcher.done() && !(marcher.max_value() > offset)) break;  // no node beyond the level
 
-    const Clock::time_point contour_start = Clock::now();
-    OffsetLevel level;
-    level.index = k;
-    level.offset = offset;
-    ContourStats contour_stats;
-    const NodeView<double> values = marcher.values();
+    const Clock::time_point collect_start = Clock::now();
+    LevelTrace trace;
+    trace.index = k;
+    trace.offset = offset;
+    if (!spare_node_lists.empty()) {
+      trace.nodes = std::move(spare_node_lists.back());
+      spare_node_lists.pop_back();
+    } else {
+      trace.nodes = std::pmr::vector<uint32_t>(march_scratch);
+    }
+    trace.nodes.clear();
     std::erase_if(near_nodes, [&](uint32_t n) { return values[n] < offset - window; });
     near_nodes.insert(near_nodes.end(), alive_log.begin(), alive_log.end());
     alive_log.clear();
-    bool complete = !BorderReaches(marcher, offset);
-    std::vector<ContourLoop> loops;
-    if (complete) {
-      trace_nodes.clear();
+    trace.whole_grid = BorderReaches(marcher, offset);
+    // The limit past which the builder may read the level (LevelTrace::
+    // ready). A node made Alive by the march at v has had every neighbour
+    // offered a value <= v + 2h (kAxis reaches a diagonal neighbour through
+    // an axis one, v + h each; the other schemes offer at most v + sqrt(2)·h),
+    // so its neighbours are Alive once the march passes v + 2h. Seeds need
+    // not have expanded: their neighbours are read.
+    double ready = -std::numeric_limits<double>::infinity();
+    if (!trace.whole_grid) {
       if (offset - window <= largest_seed) {
         for (uint32_t n : positive_seeds) {
-          if (values[n] >= offset - window) trace_nodes.push_back(n);
+          const double v = values[n];
+          if (band.seeded ? std::abs(v - offset) <= reach : v >= offset - window) {
+            trace.nodes.push_back(n);
+          }
+        }
+        if (level_thread && k > 0) ready = NeighbourhoodMax(grid, values, trace.nodes);
+      }
+      double largest_marched = -std::numeric_limits<double>::infinity();
+      for (uint32_t n : near_nodes) {
+        const double v = values[n];
+        if (std::abs(v - offset) <= reach) {
+          trace.nodes.push_back(n);
+          largest_marched = std::max(largest_marched, v);
         }
       }
-      for (uint32_t n : near_nodes) {
-        if (std::abs(values[n] - offset) <= reach) trace_nodes.push_back(n);
-      }
-      loops = TraceContoursNear(grid, values, offset, trace_nodes, &contour_stats, &complete,
-                                &contour_scratch);
+      ready = std::max(ready, largest_marched + 2.125 * grid.h);
     }
-    if (!complete) {
-      // The whole grid, with the outside marked (the march leaves it Far).
-      marcher.MarkOutside();
-      contour_stats = ContourStats{};
-      loops = TraceContours(grid, values, offset, &contour_stats);
+    ++k;
+    // The first level is built here, before the march goes on: it streams as
+    // early as it can (for kExact it is final before the march starts).
+    if (!level_thread || trace.index == 0) {
+      collect_seconds += SecondsSince(collect_start);
+      if (!build_here(trace)) return cancelled();
+      continue;
     }
-    for (const ContourLoop& loop : loops) {
-      Contour contour;
-      if (projector) {
-        contour = projector->Project(loop, offset, marcher.features(), marcher.feature_params(),
-                                     &projection_stats);
-      }
-      if (contour.points.size() < 3) {
-        contour = Contour{};
-        contour.points.reserve(loop.vertices.size());
-        for (const ContourVertex& v : loop.vertices) contour.points.push_back(v.point);
-      }
-      contour.is_hole = loop.signed_area < 0.0;
-      level.contours.push_back(std::move(contour));
+    trace.ready = trace.whole_grid ? -std::numeric_limits<double>::infinity() : ready;
+    collect_seconds += SecondsSince(collect_start);
+    if (waiting.empty() && (trace.ready <= offset + margin || marcher.done())) {
+      if (!hand_on(std::move(trace))) return cancelled();
+    } else {
+      waiting.push_back(std::move(trace));
     }
-    level.topology_note = TopologyDoubt(loops, contour_stats, grid.h, topology_scratch);
-    if (projector) {
-      if (const int dropped = DropEnclosedDuplicates(level.contours); dropped > 0) {
-        absl::StrAppend(&level.topology_note, level.topology_note.empty() ? "" : "; ", dropped,
-                        " loop(s) the grid cut off an acute corner merged back");
-      }
-    }
-    for (Contour& contour : level.contours) {
-      if (k > 0) contour.parent = FindParent(previous_outers, previous, contour.points[0]);
-    }
-    level.topology_unresolved = !level.topology_note.empty();
-    summary.contour_seconds += SecondsSince(contour_start);
-
-    previous = level.contours;
-    previous_outers = IndexOuters(previous);
-    ++summary.level_count;
-    if (!sink(std::move(level))) return absl::CancelledError("stopped by the level sink");
   }
+  // No level left to collect: the thread's levels, then the waiting ones,
+  // here (the march stops where the levels did).
+  if (!drain_thread()) return cancelled();
+  for (LevelTrace& trace : waiting) {
+    if (!build_here(trace)) return cancelled();
+  }
+  level_thread.reset();
+  summary.contour_seconds = builder.seconds() + collect_seconds;
+  const ProjectionStats& projection_stats = builder.projection_stats();
   summary.marched_nodes = marcher.marched_count();
   summary.max_distance = marcher.max_value();
   if (projection_stats.dropped_vertices > 0 || projection_stats.unresolved_breaks > 0) {

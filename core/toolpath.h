@@ -65,6 +65,11 @@ struct ToolpathOptions {
   double tolerance = kDefaultTolerance;
   // max_levels caps the number of levels (0: no cap).
   uint32_t max_levels = 0;
+  // level_thread_nodes: from this many grid nodes up, levels are contoured
+  // and projected on a second thread while the march goes on (0: always;
+  // UINT64_MAX: never). The levels and the summary's counts are the same
+  // either way; the sink is always called on the calling thread.
+  uint64_t level_thread_nodes = uint64_t{1} << 18;
 };
 
 // Contour is one closed toolpath loop of a level.
@@ -105,13 +110,18 @@ struct ToolpathSummary {
   uint64_t marched_nodes = 0;      // nodes made Alive by the march
   double max_distance = 0.0;       // the largest phi on the grid
   double initialize_seconds = 0.0;
+  // march_seconds is the time spent marching (the sink's time left out).
   double march_seconds = 0.0;
+  // contour_seconds is the time spent building levels (contouring,
+  // projection, topology). Built on the second thread (level_thread_nodes),
+  // it overlaps march_seconds.
   double contour_seconds = 0.0;
   std::vector<std::string> warnings;
 };
 
-// LevelSink receives each level as soon as it is final. Returning false stops
-// the job (GenerateToolpath then returns a Cancelled status).
+// LevelSink receives each level as soon as it is final, on the thread that
+// called GenerateToolpath. Returning false stops the job (GenerateToolpath
+// then returns a Cancelled status).
 using LevelSink = std::function<bool(OffsetLevel&& level)>;
 
 // StopRequested is polled while marching (every few thousand nodes) and

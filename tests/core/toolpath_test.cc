@@ -8,10 +8,18 @@
 #include <cstdio>
 #include <functional>
 #include <limits>
+#include <new>
 #include <numbers>
+#include <optional>
+#include <string>
+#include <thread>
+#include <type_traits>
+#include <variant>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "core/contour.h"
+#include "core/internal/level_thread.h"
 #include "tests/testing/fixtures.h"
 
 namespace pocketing {
@@ -26,12 +34,14 @@ struct JobRun {
   std::vector<OffsetLevel> levels;
 };
 
-JobRun Generate(const Pocket& pocket, const ToolpathOptions& options) {
+JobRun Generate(const Pocket& pocket, const ToolpathOptions& options,
+                std::optional<Grid> given_grid = std::nullopt) {
   JobRun run;
   const auto defects = CheckPocket(pocket, options.tolerance);
   EXPECT_TRUE(defects.empty()) << defects.front().message;
   const Boundary boundary = Boundary::Build(pocket, options.tolerance);
-  const Grid grid = PlanGrid(boundary.bounds(), options, uint64_t{1} << 26);
+  const Grid grid =
+      given_grid ? *given_grid : PlanGrid(boundary.bounds(), options, uint64_t{1} << 26);
   auto result = GenerateToolpath(boundary, options, grid, [&run](OffsetLevel&& level) {
     run.levels.push_back(std::move(level));
     return true;
@@ -266,6 +276,244 @@ TEST(ToolpathTest, StopRequestedCancels) {
       b, o, PlanGrid(b.bounds(), o, 1u << 26), [](OffsetLevel&&) { return true; },
       [] { return true; });
   EXPECT_EQ(result.status().code(), absl::StatusCode::kCancelled);
+}
+
+// SegmentNumbers flattens a segment into its kind and every number in it,
+// for comparing segments exactly.
+std::vector<double> SegmentNumbers(const Segment& segment) {
+  std::vector<double> out = {static_cast<double>(segment.index())};
+  auto put = [&out](Vec2 p) {
+    out.push_back(p.x);
+    out.push_back(p.y);
+  };
+  std::visit(
+      [&](const auto& s) {
+        using T = std::decay_t<decltype(s)>;
+        if constexpr (std::is_same_v<T, Line>) {
+          put(s.start);
+          put(s.end);
+        } else if constexpr (std::is_same_v<T, Arc>) {
+          put(s.center);
+          out.insert(out.end(), {s.radius, s.start_angle, s.sweep_angle});
+        } else if constexpr (std::is_same_v<T, CubicBezier>) {
+          for (Vec2 p : {s.p0, s.p1, s.p2, s.p3}) put(p);
+        } else if constexpr (std::is_same_v<T, Nurbs>) {
+          out.push_back(s.degree);
+          out.insert(out.end(), s.knots.begin(), s.knots.end());
+          for (Vec2 p : s.control_points) put(p);
+          out.insert(out.end(), s.weights.begin(), s.weights.end());
+        } else {
+          for (Vec2 p : s.points) put(p);
+          out.insert(out.end(), s.bulges.begin(), s.bulges.end());
+        }
+      },
+      segment);
+  return out;
+}
+
+// ExpectSameJob checks that two runs gave the same levels, bit for bit, and
+// the same summary counts.
+void ExpectSameJob(const JobRun& a, const JobRun& b, const std::string& what) {
+  ASSERT_EQ(a.status.code(), b.status.code()) << what;
+  ASSERT_EQ(a.levels.size(), b.levels.size()) << what;
+  for (size_t k = 0; k < a.levels.size(); ++k) {
+    const OffsetLevel& la = a.levels[k];
+    const OffsetLevel& lb = b.levels[k];
+    EXPECT_EQ(la.index, lb.index) << what;
+    EXPECT_EQ(la.offset, lb.offset) << what;
+    EXPECT_EQ(la.topology_unresolved, lb.topology_unresolved) << what << " level " << k;
+    EXPECT_EQ(la.topology_note, lb.topology_note) << what << " level " << k;
+    ASSERT_EQ(la.contours.size(), lb.contours.size()) << what << " level " << k;
+    for (size_t c = 0; c < la.contours.size(); ++c) {
+      const Contour& ca = la.contours[c];
+      const Contour& cb = lb.contours[c];
+      EXPECT_EQ(ca.points, cb.points) << what << " level " << k << " contour " << c;
+      EXPECT_EQ(ca.parent, cb.parent) << what << " level " << k << " contour " << c;
+      EXPECT_EQ(ca.is_hole, cb.is_hole) << what << " level " << k << " contour " << c;
+      ASSERT_EQ(ca.segments.size(), cb.segments.size()) << what << " level " << k;
+      for (size_t s = 0; s < ca.segments.size(); ++s) {
+        EXPECT_EQ(SegmentNumbers(ca.segments[s]), SegmentNumbers(cb.segments[s]))
+            << what << " level " << k << " contour " << c << " segment " << s;
+      }
+    }
+  }
+  EXPECT_EQ(a.summary.level_count, b.summary.level_count) << what;
+  EXPECT_EQ(a.summary.initialized_nodes, b.summary.initialized_nodes) << what;
+  EXPECT_EQ(a.summary.marched_nodes, b.summary.marched_nodes) << what;
+  EXPECT_EQ(a.summary.max_distance, b.summary.max_distance) << what;
+  EXPECT_EQ(a.summary.warnings, b.summary.warnings) << what;
+}
+
+ToolpathOptions WithLevelThread(ToolpathOptions o, bool thread) {
+  o.level_thread_nodes = thread ? 0 : std::numeric_limits<uint64_t>::max();
+  return o;
+}
+
+TEST(ToolpathTest, LevelThreadGivesTheSameJobAsOneThread) {
+  // Levels built on the second thread while the march goes on must be the
+  // levels built between march steps: the same nodes, read once final.
+  struct Case {
+    const char* what;
+    Pocket pocket;
+    ToolpathOptions options;
+  };
+  std::vector<Case> cases = {
+      {"fig10 exact", testing::Fig10Pocket(), Options(Scheme::kExact, 11, 22, 1.0)},
+      {"fig10 exact fine", testing::Fig10Pocket(), Options(Scheme::kExact, 11, 22, 0.5)},
+      {"fig10 multi_stencil", testing::Fig10Pocket(), Options(Scheme::kMultiStencil, 11, 22, 1.0)},
+      {"fig10 axis", testing::Fig10Pocket(), Options(Scheme::kAxis, 11, 22, 1.0)},
+      {"three islands exact", testing::ThreeIslandsPocket(), Options(Scheme::kExact, 2, 3, 0.25)},
+      {"three islands axis", testing::ThreeIslandsPocket(), Options(Scheme::kAxis, 2, 3, 0.25)},
+      {"blob (spline) exact", testing::BlobPocket(), Options(Scheme::kExact, 1, 1.5, 0.1)},
+      {"many islands exact", testing::ManyIslandsPocket(), Options(Scheme::kExact, 3, 4, 1.0)},
+      {"fig10 exact, small stepover", testing::Fig10Pocket(), Options(Scheme::kExact, 11, 2, 1.0)},
+  };
+  Case capped{"fig10 exact, 3 levels", testing::Fig10Pocket(),
+              Options(Scheme::kExact, 11, 22, 1.0)};
+  capped.options.max_levels = 3;
+  cases.push_back(capped);
+  for (const Case& c : cases) {
+    const JobRun one = Generate(c.pocket, WithLevelThread(c.options, false));
+    const JobRun two = Generate(c.pocket, WithLevelThread(c.options, true));
+    ASSERT_TRUE(one.status.ok()) << c.what;
+    EXPECT_GE(one.levels.size(), 3u) << c.what;
+    ExpectSameJob(one, two, c.what);
+  }
+}
+
+TEST(ToolpathTest, LevelThreadGivesTheSameJobWhenTheGridCutsThePocket) {
+  // Grids whose border is inside Fig. 10's region: a level that a border
+  // node reaches is traced over the whole grid (with the outside marked) on
+  // the marching thread, in order with the thread's levels. The first grid's
+  // top row is at y = 487, 13 below the pocket's top wall and inside
+  // kExact's seeded band, so levels 11, 12 and 13 are traced whole and the
+  // rest from their nodes on the thread. The grid schemes seed no band
+  // there, and the second grid's whole border is inside the region: every
+  // level is traced whole.
+  const Pocket pocket = testing::Fig10Pocket();
+  struct Case {
+    Scheme scheme;
+    double stepover;
+    Box box;
+  };
+  const Case cases[] = {
+      {Scheme::kExact, 1, {{0, 0}, {500, 485}}},
+      {Scheme::kMultiStencil, 4, {{0, 0}, {500, 485}}},
+      {Scheme::kExact, 22, {{20, 20}, {480, 300}}},
+  };
+  for (const Case& c : cases) {
+    const ToolpathOptions o = Options(c.scheme, 11, c.stepover, 1.0);
+    const Grid grid = GridFor(c.box, 1.0);
+    const JobRun one = Generate(pocket, WithLevelThread(o, false), grid);
+    const JobRun two = Generate(pocket, WithLevelThread(o, true), grid);
+    ASSERT_TRUE(one.status.ok());
+    EXPECT_GE(one.levels.size(), 5u);
+    ExpectSameJob(one, two, absl::StrCat(SchemeName(c.scheme), " S = ", c.stepover));
+  }
+}
+
+TEST(ToolpathTest, LevelThreadKeepsTheSinkOnTheCallingThread) {
+  const Boundary b = Boundary::Build(testing::Fig10Pocket(), 1e-3);
+  const ToolpathOptions o = WithLevelThread(Options(Scheme::kExact, 11, 22, 0.5), true);
+  const std::thread::id caller = std::this_thread::get_id();
+  int calls = 0, elsewhere = 0;
+  auto result = GenerateToolpath(b, o, PlanGrid(b.bounds(), o, 1u << 26), [&](OffsetLevel&&) {
+    ++calls;
+    if (std::this_thread::get_id() != caller) ++elsewhere;
+    return true;
+  });
+  ASSERT_TRUE(result.ok());
+  EXPECT_EQ(calls, 5);
+  EXPECT_EQ(elsewhere, 0);
+}
+
+TEST(ToolpathTest, LevelThreadSinkReturningFalseCancels) {
+  const Boundary b = Boundary::Build(testing::Fig10Pocket(), 1e-3);
+  for (int stop_at : {1, 2, 4}) {
+    const ToolpathOptions o = WithLevelThread(Options(Scheme::kExact, 11, 22, 0.5), true);
+    std::vector<double> offsets;
+    auto result =
+        GenerateToolpath(b, o, PlanGrid(b.bounds(), o, 1u << 26), [&](OffsetLevel&& level) {
+          offsets.push_back(level.offset);
+          return static_cast<int>(offsets.size()) < stop_at;
+        });
+    EXPECT_EQ(result.status().code(), absl::StatusCode::kCancelled) << stop_at;
+    EXPECT_NE(result.status().message().find("sink"), std::string::npos) << stop_at;
+    ASSERT_EQ(offsets.size(), static_cast<size_t>(stop_at));
+    for (int k = 0; k < stop_at; ++k) EXPECT_EQ(offsets[k], 11.0 + 22.0 * k);
+  }
+}
+
+TEST(ToolpathTest, LevelThreadStopRequestedCancels) {
+  // Stopped at several points of the march, with levels on the thread.
+  const Boundary b = Boundary::Build(testing::Fig10Pocket(), 1e-3);
+  const ToolpathOptions o = WithLevelThread(Options(Scheme::kExact, 11, 22, 0.5), true);
+  for (int polls : {1, 20, 80, 160}) {
+    int calls = 0, levels = 0;
+    auto result = GenerateToolpath(
+        b, o, PlanGrid(b.bounds(), o, 1u << 26),
+        [&levels](OffsetLevel&&) {
+          ++levels;
+          return true;
+        },
+        [&calls, polls] { return ++calls >= polls; });
+    EXPECT_EQ(result.status().code(), absl::StatusCode::kCancelled) << polls;
+    EXPECT_NE(result.status().message().find("marching"), std::string::npos) << polls;
+    EXPECT_LT(levels, 5) << polls;
+  }
+}
+
+TEST(LevelThreadTest, BuildsInOrderAndPausesAfterALevelItCannotMake) {
+  using Thread = internal::LevelThread<int, int>;
+  Thread thread([](const int& job) -> std::optional<int> {
+    if (job == 3) return std::nullopt;
+    return job * 10;
+  });
+  for (int job = 1; job <= 5; ++job) thread.Submit(job);
+  std::vector<Thread::Finished> got;
+  // Everything up to the job it cannot make, then nothing until Resume.
+  while (got.empty() || got.back().level.has_value()) {
+    thread.WaitForFinished();
+    for (Thread::Finished& f : thread.TakeFinished()) got.push_back(std::move(f));
+  }
+  ASSERT_EQ(got.size(), 3u);
+  EXPECT_EQ(got[0].job, 1);
+  EXPECT_EQ(got[0].level, 10);
+  EXPECT_EQ(got[1].job, 2);
+  EXPECT_EQ(got[1].level, 20);
+  EXPECT_EQ(got[2].job, 3);
+  EXPECT_FALSE(got[2].level.has_value());
+  thread.WaitForFinished();  // paused: returns with jobs 4 and 5 queued
+  EXPECT_TRUE(thread.TakeFinished().empty());
+  EXPECT_EQ(thread.outstanding(), 2u);
+  thread.Resume();
+  while (thread.outstanding() > 0) {
+    thread.WaitForFinished();
+    for (Thread::Finished& f : thread.TakeFinished()) got.push_back(std::move(f));
+  }
+  ASSERT_EQ(got.size(), 5u);
+  EXPECT_EQ(got[3].level, 40);
+  EXPECT_EQ(got[4].level, 50);
+}
+
+TEST(LevelThreadTest, RethrowsWhatBuildThrew) {
+  using Thread = internal::LevelThread<int, int>;
+  Thread thread([](const int& job) -> std::optional<int> {
+    if (job == 2) throw std::bad_alloc();
+    return job;
+  });
+  for (int job = 1; job <= 4; ++job) thread.Submit(job);
+  bool threw = false;
+  // Bounded: the thread stops at job 2, so a few waits see the error.
+  for (int round = 0; round < 10 && !threw; ++round) {
+    thread.WaitForFinished();
+    try {
+      thread.TakeFinished();
+    } catch (const std::bad_alloc&) {
+      threw = true;
+    }
+  }
+  EXPECT_TRUE(threw);
 }
 
 TEST(ToolpathTest, BadOptionsAreInvalidArgument) {
