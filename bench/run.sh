@@ -6,7 +6,7 @@
 # bench/run_suite.py: our solver against scikit-fmm (+ scikit-image
 # find_contours) and Clipper, medians of 5, ratios, every target of the issue
 # as MET / NOT MET, a JSON file of all rows and two plots in bench/results/.
-# Every timed run is pinned to CPUs 0 and 1 (see run_suite.py --cpus), ours and the
+# Every timed run is pinned to CPU 0 (see run_suite.py --cpu), ours and the
 # peers alike. About 9 minutes on a 2-core machine (512 s measured).
 #
 # Usage: bench/run.sh [--smoke] [--build-dir DIR] [--bin-dir DIR] [--out DIR]

@@ -90,26 +90,29 @@ class Suite:
     def __init__(self, args):
         self.a = args
         self.bin = args.bin_dir
-        # Every timed child runs on the same CPUs, ours and the peers alike:
-        # by default both of the project's 2-core VM, since a job builds its
-        # levels on a second thread while it marches (ToolpathOptions::
-        # level_thread_nodes); scikit-fmm, find_contours and Clipper are
-        # single-threaded. The whole-job target's detail also gives our job
-        # on one thread (speed_bench --one-thread), in the same minutes.
+        # Every timed child runs on the same CPU, ours and the peers alike:
+        # the vCPUs of a virtual machine need not be equally fast (on the
+        # project's 2-core VM one runs the same march up to ~60% slower than
+        # the other, and which one changes), and a process lands on either at
+        # random. Pinned, our job's second thread (the levels, ToolpathOptions::
+        # level_thread_nodes) shares that CPU too, so our times are one core's.
+        # On the whole-job target's grid, each repeat also runs scikit-fmm and
+        # our job on both vCPUs (--both-cpus), reported beside the target.
         self.pin = []
-        if args.cpus != "-1" and shutil.which("taskset"):
-            self.pin = ["taskset", "-c", args.cpus]
+        self.pin_both = []
+        if args.cpu >= 0 and shutil.which("taskset"):
+            self.pin = ["taskset", "-c", str(args.cpu)]
+            if args.both_cpus:
+                self.pin_both = ["taskset", "-c", args.both_cpus]
         self.rows = []  # every raw and median row
         self.med = {}  # key -> median row
         self.same_minute = {}  # (case, size) -> per repeat: scikit-fmm order 2 and ours
 
     # --- ours -------------------------------------------------------------
-    def ours_cmd(self, case, scheme, size, one_thread=False):
+    def ours_cmd(self, case, scheme, size, pin=None):
         flag = ["--side", str(size)] if case == "point_source" else ["--h", repr(size)]
-        if one_thread:
-            flag.append("--one-thread")
-        return self.pin + [os.path.join(self.bin, "speed_bench"), "--case", case, "--scheme",
-                           scheme] + flag
+        return (self.pin if pin is None else pin) + [
+            os.path.join(self.bin, "speed_bench"), "--case", case, "--scheme", scheme] + flag
 
     def finish(self, key, runs):
         for r in runs:
@@ -130,9 +133,9 @@ class Suite:
         return self.finish(("ours", case, scheme, size), runs)
 
     # --- scikit-fmm -------------------------------------------------------
-    def skfmm_once(self, case, size):
+    def skfmm_once(self, case, size, pin=None):
         """One scikit-fmm process: orders 1 and 2 once each."""
-        cmd = self.pin + ["/usr/bin/python3", os.path.join(HERE, "skfmm_bench.py"), "--case",
+        cmd = (self.pin if pin is None else pin) + ["/usr/bin/python3", os.path.join(HERE, "skfmm_bench.py"), "--case",
                           case, "--repeats", "1", "--orders", "1,2"]
         cmd += ["--side", str(size)] if case == "point_source" else ["--h", repr(size)]
         # Large arrays straight from mmap and back, so that the peak memory
@@ -146,25 +149,29 @@ class Suite:
         a slow spell of the machine (they come and go on a shared virtual
         machine) lands on both sides of a ratio rather than on one."""
         ours = {scheme: [] for scheme in SCHEMES}
-        one_thread = []  # the whole-job target's grid only: exact on one thread
-        target_grid = case == "fig10" and size == self.target_h
-        peer = []
+        # The whole-job target's grid only: scikit-fmm and our exact job on
+        # both vCPUs, back to back (not judged).
+        both = self.pin_both and case == "fig10" and size == self.target_h
+        peer, peer_both, ours_both = [], [], []
         for _ in range(self.a.repeats):
             peer.extend(self.skfmm_once(case, size))
             for scheme in SCHEMES:
                 ours[scheme].extend(run_json(self.ours_cmd(case, scheme, size)))
-            if target_grid:
-                one_thread.extend(run_json(self.ours_cmd(case, "exact", size, one_thread=True)))
+            if both:
+                peer_both.extend(r for r in self.skfmm_once(case, size, pin=self.pin_both)
+                                 if r["order"] == 2)
+                ours_both.extend(run_json(self.ours_cmd(case, "exact", size, pin=self.pin_both)))
         # Repeat k of each side, for the targets' same-minute ratios.
         o2_runs = [r for r in peer if r["order"] == 2]
         self.same_minute[(case, size)] = [
-            {"order2": o2_runs[k], **{scheme: ours[scheme][k] for scheme in SCHEMES},
-             **({"exact_one_thread": one_thread[k]} if k < len(one_thread) else {})}
+            {"order2": o2_runs[k], **{scheme: ours[scheme][k] for scheme in SCHEMES}}
             for k in range(min(len(o2_runs), *(len(ours[s]) for s in SCHEMES)))]
-        if one_thread:
-            for r in one_thread:
-                r["one_thread"] = True
-            self.finish(("ours_one_thread", case, "exact", size), one_thread)
+        if both:
+            for r in peer_both + ours_both:
+                r["both_cpus"] = True
+            self.both_cpus_pairs = list(zip(peer_both, ours_both))
+            self.finish(("ours_both_cpus", case, "exact", size), ours_both)
+            self.finish(("skfmm_both_cpus", case, 2, size), peer_both)
         for scheme in SCHEMES:
             self.finish(("ours", case, scheme, size), ours[scheme])
         return {order: self.finish(("skfmm", case, order, size),
@@ -369,7 +376,7 @@ class Suite:
             f"medians ours {o['total_seconds']:.4f} s, max vertex error {o['max_error']:.3g}; "
             f"peer {peer:.4f} s ({o2['distance_seconds']:.4f} + {o2['contour_seconds']:.4f}), "
             f"max vertex error {o2['max_error']:.3g}: {peer / o['total_seconds']:.2f}x"
-            + self.one_thread_detail(h, pairs, same_minute))
+            + self.both_cpus_detail())
 
         if ("clipper", "many_islands", "repeated") in self.med:
             o = self.med[("ours", "many_islands", "exact", 0.0)]
@@ -435,24 +442,27 @@ class Suite:
             log(f"  {'MET    ' if x['met'] else 'NOT MET'}  {x['target']}: {x['detail']}")
         return t
 
-    def one_thread_detail(self, h, pairs, same_minute):
-        """The whole job on one thread (not judged), for the target's detail."""
-        one = self.med.get(("ours_one_thread", "fig10", "exact", h))
-        if one is None or not all("exact_one_thread" in p for p in pairs):
+    def both_cpus_detail(self):
+        """The whole job on both vCPUs (not judged), for the target's detail."""
+        pairs = getattr(self, "both_cpus_pairs", [])
+        if not pairs:
             return ""
-        ratio, lo, hi = same_minute(
-            lambda p: (p["order2"]["distance_seconds"] + p["order2"]["contour_seconds"]) /
-            p["exact_one_thread"]["total_seconds"])
-        return (f"; levels built on the marching thread (--one-thread, not judged): "
-                f"same-minute pairs {ratio:.2f}x ({lo:.2f}-{hi:.2f}x), median "
-                f"{one['total_seconds']:.4f} s")
+        ratios = sorted((p["distance_seconds"] + p["contour_seconds"]) / o["total_seconds"]
+                        for p, o in pairs)
+        ours = statistics.median(o["total_seconds"] for _, o in pairs)
+        peer = statistics.median(p["distance_seconds"] + p["contour_seconds"] for p, _ in pairs)
+        return (f"; on both vCPUs (taskset -c {self.a.both_cpus}, our levels on a second "
+                f"thread; not judged): same-minute pairs {statistics.median(ratios):.2f}x "
+                f"({ratios[0]:.2f}-{ratios[-1]:.2f}x), medians ours {ours:.4f} s, peer "
+                f"{peer:.4f} s")
 
     # --- output -----------------------------------------------------------
     def write(self, targets, elapsed):
         a = self.a
         os.makedirs(a.out, exist_ok=True)
         meta = {"machine": machine(), "repeats": a.repeats, "smoke": a.smoke,
-                "pinned_cpus": a.cpus if self.pin else None,
+                "pinned_cpu": a.cpu if self.pin else None,
+                "both_cpus": a.both_cpus if self.pin_both else None,
                 "seconds": elapsed, "command": "bench/run.sh" + (" --smoke" if a.smoke else "")}
         with open(os.path.join(a.out, "suite.json"), "w") as f:
             json.dump({"meta": meta, "targets": targets, "rows": self.rows}, f, indent=1)
@@ -564,8 +574,11 @@ def main():
     p.add_argument("--out", required=True, help="directory for suite.json, summary.json, plots")
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--smoke", action="store_true")
-    p.add_argument("--cpus", default="0,1",
-                   help="CPUs every timed run is pinned to (a taskset list); -1: not pinned")
+    p.add_argument("--cpu", type=int, default=0,
+                   help="CPU every timed run is pinned to (taskset); -1: not pinned")
+    p.add_argument("--both-cpus", default="0,1",
+                   help="the CPUs (a taskset list) of the extra whole-job runs on two vCPUs; "
+                        "empty: none")
     a = p.parse_args()
     if a.smoke:
         a.repeats = 1
