@@ -475,6 +475,13 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
   // (either alone would do): the Alive nodes with phi in [L - reach,
   // L + reach] and the positive seeds above L - window have a corner in
   // every crossing cell, and TraceContoursNear visits only their cells.
+  // SeedExactBand's seeds hold exact distances, which differ by at most h
+  // between neighbours, and a node marched from a band seed s gets at most
+  // s + h (s is on the band's edge, which expands), or, marched from
+  // elsewhere, at least its exact distance: the argument holds with them
+  // too, so they are chosen within reach of L like the marched nodes. (When
+  // it does not hold, TraceContoursNear says so and the whole grid is
+  // traced.)
   // The grid border is the exception (the padding ring outside it is below
   // every level): when a border node is at or above L the whole grid is
   // traced. The nodes kept from one level to the next are those above

@@ -52,8 +52,8 @@ class HugePageResource final : public std::pmr::memory_resource {
 // JobMemory is a monotonic arena over huge pages: allocation bumps a pointer,
 // deallocation does nothing, and everything goes back to the kernel when the
 // JobMemory does. Nothing is mapped until the first allocation. Not
-// thread-safe: one job, one thread. It must outlive every vector that uses
-// resource().
+// thread-safe: one per thread (a job with a level thread has two). It must
+// outlive every vector that uses resource().
 class JobMemory {
  public:
   JobMemory() = default;
