@@ -318,9 +318,9 @@ struct LevelTrace {
   // GenerateToolpath).
   std::pmr::vector<uint32_t> nodes;
   // ready is a march limit past which every node the tracer reads (`nodes`
-  // and their eight neighbours) is Alive, and so never written again: the
-  // largest value among them now, +inf when one is still Far. A node below
-  // a limit cannot stay Trial once MarchUntil(limit) returns.
+  // and their eight neighbours) is Alive, and so never written again (see
+  // GenerateToolpath; +inf when a seed's neighbour is still Far). A node
+  // below a limit cannot stay Trial once MarchUntil(limit) returns.
   double ready = 0.0;
 };
 
@@ -353,7 +353,6 @@ class LevelBuilder {
     std::optional<OffsetLevel> level;
     if (complete) level = Finish(trace.index, trace.offset, loops, stats);
     seconds_ += SecondsSince(start);
-
     return level;
   }
 
@@ -669,13 +668,8 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
     near_nodes.insert(near_nodes.end(), alive_log.begin(), alive_log.end());
     alive_log.clear();
     trace.whole_grid = BorderReaches(marcher, offset);
-    // The limit past which the builder may read the level (LevelTrace::
-    // ready). A node made Alive by the march at v has had every neighbour
-    // offered a value <= v + 2h (kAxis reaches a diagonal neighbour through
-    // an axis one, v + h each; the other schemes offer at most v + sqrt(2)·h),
-    // so its neighbours are Alive once the march passes v + 2h. Seeds need
-    // not have expanded: their neighbours are read.
-    double ready = -std::numeric_limits<double>::infinity();
+    size_t seed_nodes = 0;  // trace.nodes begins with the seeds
+    double largest_marched = -std::numeric_limits<double>::infinity();
     if (!trace.whole_grid) {
       if (offset - window <= largest_seed) {
         for (uint32_t n : positive_seeds) {
@@ -684,9 +678,8 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
             trace.nodes.push_back(n);
           }
         }
-        if (level_thread && k > 0) ready = NeighbourhoodMax(grid, values, trace.nodes);
+        seed_nodes = trace.nodes.size();
       }
-      double largest_marched = -std::numeric_limits<double>::infinity();
       for (uint32_t n : near_nodes) {
         const double v = values[n];
         if (std::abs(v - offset) <= reach) {
@@ -694,7 +687,6 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
           largest_marched = std::max(largest_marched, v);
         }
       }
-      ready = std::max(ready, largest_marched + 2.125 * grid.h);
     }
     ++k;
     // The first level is built here, before the march goes on: it streams as
@@ -704,7 +696,17 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
       if (!build_here(trace)) return cancelled();
       continue;
     }
-    trace.ready = trace.whole_grid ? -std::numeric_limits<double>::infinity() : ready;
+    // The limit past which the thread may read the level (LevelTrace::
+    // ready). A node made Alive by the march at v has had every neighbour
+    // offered a value <= v + 2h (kAxis reaches a diagonal neighbour through
+    // an axis one, v + h each; the other schemes offer at most v + sqrt(2)·h),
+    // so its neighbours are Alive once the march passes v + 2h. Seeds need
+    // not have expanded: their neighbours are read.
+    trace.ready =
+        trace.whole_grid
+            ? -std::numeric_limits<double>::infinity()
+            : std::max(NeighbourhoodMax(grid, values, std::span(trace.nodes).first(seed_nodes)),
+                       largest_marched + 2.125 * grid.h);
     collect_seconds += SecondsSince(collect_start);
     if (waiting.empty() && (trace.ready <= offset + margin || marcher.done())) {
       if (!hand_on(std::move(trace))) return cancelled();
