@@ -65,12 +65,15 @@ def main():
     p.add_argument("--scheme", default="exact")
     p.add_argument("--repeats", type=int, default=6)
     p.add_argument("--timeout", type=float, default=120.0)
+    p.add_argument("--pocketd-arg", action="append", default=[],
+                   help="one more pocketd flag (repeatable), e.g. --pocketd-arg=--retain-march-memory=0")
     args = p.parse_args()
 
     with tempfile.TemporaryDirectory() as scratch:
         port_file = os.path.join(scratch, "port")
         server = subprocess.Popen([args.pocketd, "--listen=127.0.0.1:0", f"--port-file={port_file}",
-                                   "--workers=1", "--max-grid-nodes=16777216"],
+                                   "--workers=1", "--max-grid-nodes=16777216",
+                                   *args.pocketd_arg],
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         try:
             port = None
@@ -91,6 +94,7 @@ def main():
             server.wait(timeout=30)
     warm = jobs[1:] or jobs
     out = {"program": "pocketd_first_level", "h": args.h, "scheme": args.scheme,
+           "pocketd_args": args.pocketd_arg,
            "repeats": len(jobs), "load_average": os.getloadavg(), "cold": jobs[0],
            "warm": {k: statistics.median(j[k] for j in warm) for k in jobs[0]},
            "runs": jobs}

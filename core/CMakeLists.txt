@@ -11,6 +11,7 @@ add_library(pocketing_core STATIC
   coverage.cc
   machining.cc
   internal/feature_index.cc
+  internal/node_array.cc
 )
 target_include_directories(pocketing_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pocketing_core PUBLIC absl::status absl::statusor absl::strings)

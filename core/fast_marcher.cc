@@ -58,6 +58,10 @@ constexpr int kDj[8] = {0, 0, -1, 1, -1, -1, 1, 1};
 
 }  // namespace
 
+void RetainMarchMemory(size_t bytes) { internal::RetainNodeMemory(bytes); }
+
+size_t RetainedMarchMemory() { return internal::RetainedNodeMemory(); }
+
 FastMarcher::FastMarcher(const Grid& grid, Scheme scheme, std::span<const Feature> features)
     : grid_(grid),
       layout_(NodeLayout::Grouped(grid)),
@@ -68,30 +72,42 @@ FastMarcher::FastMarcher(const Grid& grid, Scheme scheme, std::span<const Featur
       bucket_width_(grid.h > 0.0 && std::isfinite(grid.h) ? grid.h / kBucketsPerCell : 1.0),
       queue_(bucket_width_, kRingBuckets, BucketReserve(grid)) {
   const uint64_t n = layout_.slot_count();
-  value_ = internal::NodeArray<double>(n);
-  state_ = internal::NodeArray<uint8_t>(n);  // zero: kFar
+  // Retained mappings are reused when the process keeps them
+  // (RetainNodeMemory); such an array starts with its last march's contents.
+  constexpr internal::NodeMemory kReuse = internal::NodeMemory::kMayReuse;
+  value_ = internal::NodeArray<double>(n, kReuse);
+  state_ = internal::NodeArray<uint8_t>(n, kReuse);  // zero: kFar
   if (scheme_ == Scheme::kExact) {
-    // Not filled: a Far node's feature is never read (the state says Far),
-    // and finalization writes kNoFeature where the march never came.
-    feature_ = internal::NodeArray<uint32_t>(n);
+    // Never cleared: a Far node's feature is never read (the state says
+    // Far), and finalization writes kNoFeature where the march never came.
+    feature_ = internal::NodeArray<uint32_t>(n, kReuse);
     keep_params_ = std::any_of(features.begin(), features.end(),
                                [](const Feature& f) { return f.kind == FeatureKind::kBezier; });
-    if (keep_params_) feature_t_ = internal::NodeArray<float>(n);  // zero: 0.0f
+    if (keep_params_) feature_t_ = internal::NodeArray<float>(n, kReuse);  // zero: 0.0f
   }
   // Setting up is mostly the kernel zeroing the arrays' fresh pages on first
   // touch (on a virtual machine, backing them too: measured 0.5-1 GB/s), so
   // every page is touched here, by two threads on a large grid, rather than
   // by the seeding and the march one page at a time. The bytes written are
-  // the values' +inf and zeros the kernel already put in the other arrays.
+  // the values' +inf and, in fresh arrays, zeros the kernel already put
+  // there; a retained array's states and parameters are cleared instead.
   auto prepare = [this](uint64_t begin, uint64_t end) {
     std::fill(value_.data() + begin, value_.data() + end, kInf);
     constexpr uint64_t kPage = 4096;
-    for (uint64_t k = begin; k < end; k += kPage) state_[k] = kFar;
-    if (!feature_.empty()) {
+    if (state_.zeroed()) {
+      for (uint64_t k = begin; k < end; k += kPage) state_[k] = kFar;
+    } else {
+      std::fill(state_.data() + begin, state_.data() + end, kFar);
+    }
+    if (!feature_.empty() && feature_.zeroed()) {
       for (uint64_t k = begin; k < end; k += kPage / sizeof(uint32_t)) feature_[k] = 0;
     }
     if (!feature_t_.empty()) {
-      for (uint64_t k = begin; k < end; k += kPage / sizeof(float)) feature_t_[k] = 0.0f;
+      if (feature_t_.zeroed()) {
+        for (uint64_t k = begin; k < end; k += kPage / sizeof(float)) feature_t_[k] = 0.0f;
+      } else {
+        std::fill(feature_t_.data() + begin, feature_t_.data() + end, 0.0f);
+      }
     }
   };
   if (n < kNodesForTwoThreads) {

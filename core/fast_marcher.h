@@ -103,6 +103,21 @@ inline constexpr uint32_t kNoFeature = std::numeric_limits<uint32_t>::max();
 // region and not a seed).
 inline constexpr double kUnreached = -std::numeric_limits<double>::infinity();
 
+// RetainMarchMemory sets how many bytes of finished marches' per-node arrays
+// (values, states, features: 13 bytes per node for kExact, 9 otherwise) the
+// process keeps mapped for later marches to reuse, and returns what it
+// retained beyond that to the kernel. The default, 0, keeps nothing: every
+// array goes back when its march ends. A server running job after job wants
+// a limit of a few large jobs' arrays: reusing mapped memory spares the
+// kernel's zeroing and backing of fresh pages (see internal/node_array.h).
+// Arrays under 2 MiB are never retained; a retained array is reused for one
+// of at most its size and at least half of it. Thread-safe; results never
+// depend on it.
+void RetainMarchMemory(size_t bytes);
+
+// RetainedMarchMemory returns the bytes RetainMarchMemory's store holds now.
+size_t RetainedMarchMemory();
+
 // FastMarcher solves phi on a grid. Usage: Seed() every initialized node,
 // then MarchUntil() with increasing limits; values() is final for every node
 // with value <= the last limit (and for every node once done()).

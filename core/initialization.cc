@@ -198,10 +198,10 @@ ExactBand SeedExactBand(const Boundary& boundary, double width, double keep_from
       };
       std::vector<Interval> intervals;
       std::vector<std::pair<int64_t, int64_t>> spans;  // [i0, i1], inclusive
-      // The row's best distance and feature per node (the closest point
-      // itself is measured again for the winner only).
+      // The row's best distance, feature and closest point per node.
       std::vector<double> best(grid.width);
       std::vector<uint32_t> best_feature(grid.width);
+      std::vector<CurvePoint> best_point(grid.width);
       const double max_i = static_cast<double>(grid.width) - 1.0;
       for (int64_t j = split[t]; j < split[t + 1]; ++j) {
         const double y = grid.origin.y + h * static_cast<double>(j);
@@ -248,16 +248,18 @@ ExactBand SeedExactBand(const Boundary& boundary, double width, double keep_from
               if (d < best[i]) {
                 best[i] = d;
                 best_feature[i] = in.feature;
+                best_point[i] = {t, p, d};
               }
             }
             continue;
           }
           for (int64_t i = in.i0; i <= in.i1; ++i) {
             const Vec2 q{grid.origin.x + h * static_cast<double>(i), y};
-            const double d = ClosestPointNear(f, q, 0.0).distance;
-            if (d < best[i]) {
-              best[i] = d;
+            const CurvePoint cp = ClosestPointNear(f, q, 0.0);
+            if (cp.distance < best[i]) {
+              best[i] = cp.distance;
               best_feature[i] = in.feature;
+              best_point[i] = cp;
             }
           }
         }
@@ -268,7 +270,7 @@ ExactBand SeedExactBand(const Boundary& boundary, double width, double keep_from
             const uint32_t node = row_base + static_cast<uint32_t>(i);
             const Vec2 q{grid.origin.x + h * static_cast<double>(i), y};
             const uint32_t id = best_feature[i];
-            const CurvePoint cp = ClosestPointNear(features[id], q, 0.0);
+            const CurvePoint& cp = best_point[i];
             const double d = cp.distance;
             const int side =
                 d > 0.0 ? boundary.Side(q, {id, cp.parameter, cp.point, cp.distance}) : 0;

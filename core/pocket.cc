@@ -846,23 +846,11 @@ std::optional<BoundaryPoint> Boundary::NearestWithin(Vec2 q, double limit) const
   return best;
 }
 
-int Boundary::Side(Vec2 q, const BoundaryPoint& at) const {
+int Boundary::SideNearJoint(Vec2 q, const BoundaryPoint& at) const {
   if (features_.empty() || at.feature >= features_.size()) return -1;
-  // Closest points this near a joint (in t) use the joint's pseudo-normal.
-  constexpr double kJointT = 1e-9;
+  constexpr double kJointT = 1e-9;  // as in Side
   const Feature& f = features_[at.feature];
   const bool region_left = region_on_left(loop_of(at.feature));
-  if (at.t > kJointT && at.t < 1.0 - kJointT && f.kind != FeatureKind::kBezier) {
-    // Away from joints, in closed form: q - at.point lies along the normal,
-    // so for a line the side of its direction decides, and for an arc q is
-    // left of the direction of travel when it is inside the circle and the
-    // arc turns left (sweep > 0), or outside and it turns right.
-    const bool left =
-        f.kind == FeatureKind::kLine
-            ? Dot(q - at.point, LeftNormal(f.b - f.a)) > 0.0
-            : (f.sweep_angle > 0.0) == (SquaredNorm(q - f.center) < f.radius * f.radius);
-    return left == region_left ? 1 : -1;
-  }
   Vec2 n;
   if (at.t <= kJointT) {
     const Feature& prev = features_[PreviousFeature(at.feature)];

@@ -170,7 +170,26 @@ class Boundary {
   // (the closest boundary point to q) and -1 otherwise. At a joint between two
   // features it uses the sum of the two unit normals (the pseudo-normal), which
   // is exact for the closest point of a corner. Meaningful when at.distance > 0.
-  int Side(Vec2 q, const BoundaryPoint& at) const;
+  // Inline where the closest point is inside a line or an arc: the march's
+  // initialization asks it of every node of its band.
+  int Side(Vec2 q, const BoundaryPoint& at) const {
+    // Closest points this near a joint (in t) use the joint's pseudo-normal.
+    constexpr double kJointT = 1e-9;
+    if (at.feature < features_.size() && at.t > kJointT && at.t < 1.0 - kJointT &&
+        features_[at.feature].kind != FeatureKind::kBezier) {
+      // Away from joints, in closed form: q - at.point lies along the normal,
+      // so for a line the side of its direction decides, and for an arc q is
+      // left of the direction of travel when it is inside the circle and the
+      // arc turns left (sweep > 0), or outside and it turns right.
+      const Feature& f = features_[at.feature];
+      const bool left =
+          f.kind == FeatureKind::kLine
+              ? Dot(q - at.point, LeftNormal(f.b - f.a)) > 0.0
+              : (f.sweep_angle > 0.0) == (SquaredNorm(q - f.center) < f.radius * f.radius);
+      return left == region_on_left(loop_of(at.feature)) ? 1 : -1;
+    }
+    return SideNearJoint(q, at);
+  }
 
   // SignedDistance returns the signed distance from q to the boundary:
   // +distance in the region, -distance outside.
@@ -184,6 +203,10 @@ class Boundary {
   std::vector<Feature> features_;
   std::vector<LoopId> feature_loop_;
   std::vector<uint32_t> loop_begin_ = {0};  // loop_count() + 1 entries
+  // SideNearJoint is Side where the closest point is a joint (or on a
+  // Bézier span, or `at` names no feature).
+  int SideNearJoint(Vec2 q, const BoundaryPoint& at) const;
+
   std::vector<uint8_t> region_on_left_;
   Box bounds_;
 

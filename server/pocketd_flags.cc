@@ -124,6 +124,16 @@ std::vector<Flag> Flags() {
                      return ParseSeconds("stall-timeout", v, 0.001, 86400.0,
                                          &f->server.stall_timeout);
                    }});
+  flags.push_back({"retain-march-memory", "MIB",
+                   absl::StrCat("MiB of finished jobs' grid arrays (13 bytes per node for the "
+                                "exact scheme) kept mapped for later jobs, which then skip the "
+                                "kernel's zeroing of fresh pages; 0 returns every job's arrays "
+                                "when it ends. Default ",
+                                d.retain_march_mib),
+                   [](absl::string_view v, PocketdFlags* f) {
+                     return ParseU64("retain-march-memory", v, 0, uint64_t{1} << 24,
+                                     &f->retain_march_mib);
+                   }});
   flags.push_back(
       {"log-level", "LEVEL", "trace, debug, info, warn, error, critical or off. Default info",
        [](absl::string_view v, PocketdFlags* f) {

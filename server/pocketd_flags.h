@@ -24,6 +24,9 @@ struct PocketdFlags {
   std::chrono::milliseconds grace{30000};
   // log_level: trace, debug, info, warn, error, critical or off.
   std::string log_level = "info";
+  // retain_march_mib: MiB of finished jobs' grid arrays kept mapped for
+  // later jobs (RetainMarchMemory, core/fast_marcher.h); 0 keeps none.
+  uint64_t retain_march_mib = 512;
   // port_file: when not empty, the bound port is written there (one line).
   std::string port_file;
   // help: --help was given; print PocketdUsage() and exit 0.

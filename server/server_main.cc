@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "core/fast_marcher.h"
 #include "server/pocketd_flags.h"
 #include "server/pocketing_server.h"
 #include "spdlog/sinks/stdout_sinks.h"
@@ -44,7 +45,8 @@ bool WritePortFile(const std::string& path, int port) {
 // blocks up to 64 MiB taken from the heap and up to 256 MiB of free heap
 // kept, a warm job takes 26 faults and its contouring 0.025 s instead of
 // 0.037 s (measured in-process on the project's VM). The grid arrays are
-// mapped by the solver itself and are returned when a job ends.
+// mapped by the solver itself: --retain-march-memory keeps those
+// (RetainMarchMemory).
 void KeepFreedHeap() {
 #if defined(__GLIBC__)
   if (std::getenv("MALLOC_MMAP_THRESHOLD_") == nullptr) mallopt(M_MMAP_THRESHOLD, 64 << 20);
@@ -69,6 +71,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   KeepFreedHeap();
+  pocketing::RetainMarchMemory(static_cast<size_t>(flags->retain_march_mib) << 20);
 
   auto logger = spdlog::stderr_logger_mt("pocketd");
   spdlog::set_default_logger(logger);
@@ -99,10 +102,10 @@ int main(int argc, char** argv) {
   const PocketingServer& s = **server;
   spdlog::info(
       "listening on {} (workers={} queue={} max_grid_nodes={} max_segments={} "
-      "max_request_bytes={})",
+      "max_request_bytes={} retain_march_memory={}MiB)",
       s.address(), s.pool().workers(), s.pool().queue_capacity(),
       flags->server.limits.max_grid_nodes, flags->server.limits.request.max_segments,
-      flags->server.max_request_bytes);
+      flags->server.max_request_bytes, flags->retain_march_mib);
   if (!flags->port_file.empty() && !WritePortFile(flags->port_file, s.port())) {
     spdlog::critical("cannot write the port file {}", flags->port_file);
     return 1;

@@ -80,24 +80,75 @@ inline void Unmap(void* p, size_t bytes) {
 #endif
 }
 
-// NodeArray is a fixed-size array of trivially copyable T whose elements all
-// start with every byte zero. Movable, not copyable. Allocation failure
-// throws std::bad_alloc, as std::vector would.
+// Retained mappings. A process may keep the huge-page mappings of freed
+// NodeArrays (those built with kMayReuse) for later arrays to reuse, up to a
+// byte limit (RetainNodeMemory, behind the public RetainMarchMemory; 0, the
+// default, keeps none). Why: a fresh mapping's pages are zeroed and backed
+// by the kernel on first touch, which on this project's virtual machine
+// costs 5-9 ms for a 4e6-node exact march's 52 MB when the host is quiet and
+// up to 90 ms when it is busy; a reused mapping is only written by its new
+// march. A server running job after job wants that; a one-shot caller does
+// not (the memory would stay mapped after its job). Thread-safe.
+
+// RetainNodeMemory sets the limit (bytes) and unmaps what is retained beyond
+// it, oldest first.
+void RetainNodeMemory(size_t bytes);
+
+// RetainedNodeMemory returns the bytes currently retained.
+size_t RetainedNodeMemory();
+
+// TakeRetained returns a retained mapping of at least `bytes` (a MappedBytes
+// value) and at most twice that, the smallest there is, and sets *mapped to
+// its length; nullptr when there is none. Its contents are whatever its last
+// array left.
+void* TakeRetained(size_t bytes, size_t* mapped);
+
+// GiveBack retains the mapping [p, p + mapped) (from MapZeroed, or from
+// TakeRetained) within the limit, unmapping the oldest retained ones to make
+// room, or unmaps it when it is larger than the limit.
+void GiveBack(void* p, size_t mapped);
+
+// NodeMemory says where a NodeArray's memory may come from.
+enum class NodeMemory {
+  kFresh,     // always a fresh zero-filled mapping, unmapped when freed
+  kMayReuse,  // a retained mapping when there is one (see RetainNodeMemory)
+};
+
+// NodeArray is a fixed-size array of trivially copyable T. Built kFresh, or
+// when zeroed() says so, its elements all start with every byte zero; a
+// kMayReuse array may instead start with a retained mapping's old contents
+// (zeroed() false), which its owner must overwrite. Movable, not copyable.
+// Allocation failure throws std::bad_alloc, as std::vector would.
 template <typename T>
 class NodeArray {
   static_assert(std::is_trivially_copyable_v<T>);
 
  public:
   NodeArray() = default;
-  explicit NodeArray(size_t size) : size_(size) {
+  explicit NodeArray(size_t size, NodeMemory memory = NodeMemory::kFresh) : size_(size) {
     if (size == 0) return;
     bytes_ = MappedBytes(size * sizeof(T));
+    if (memory == NodeMemory::kMayReuse && bytes_ >= kHugePage) {
+      reusable_ = true;
+      size_t mapped = 0;
+      if (void* p = TakeRetained(bytes_, &mapped)) {
+        data_ = static_cast<T*>(p);
+        bytes_ = mapped;
+        zeroed_ = false;
+        return;
+      }
+    }
     data_ = static_cast<T*>(MapZeroed(size * sizeof(T)));
   }
   ~NodeArray() { Release(); }
   NodeArray(const NodeArray&) = delete;
   NodeArray& operator=(const NodeArray&) = delete;
-  NodeArray(NodeArray&& o) noexcept : data_(o.data_), size_(o.size_), bytes_(o.bytes_) {
+  NodeArray(NodeArray&& o) noexcept
+      : data_(o.data_),
+        size_(o.size_),
+        bytes_(o.bytes_),
+        zeroed_(o.zeroed_),
+        reusable_(o.reusable_) {
     o.data_ = nullptr;
     o.size_ = o.bytes_ = 0;
   }
@@ -107,6 +158,8 @@ class NodeArray {
       data_ = o.data_;
       size_ = o.size_;
       bytes_ = o.bytes_;
+      zeroed_ = o.zeroed_;
+      reusable_ = o.reusable_;
       o.data_ = nullptr;
       o.size_ = o.bytes_ = 0;
     }
@@ -122,17 +175,26 @@ class NodeArray {
   std::span<const T> span() const { return {data_, size_}; }
   // bytes returns the bytes reserved (touched or not).
   size_t bytes() const { return bytes_; }
+  // zeroed reports whether every element started with every byte zero (a
+  // fresh mapping); false for a retained one.
+  bool zeroed() const { return zeroed_; }
 
  private:
   void Release() {
     if (data_ == nullptr) return;
-    Unmap(data_, bytes_);
+    if (reusable_) {
+      GiveBack(data_, bytes_);
+    } else {
+      Unmap(data_, bytes_);
+    }
     data_ = nullptr;
   }
 
   T* data_ = nullptr;
   size_t size_ = 0;
   size_t bytes_ = 0;
+  bool zeroed_ = true;
+  bool reusable_ = false;
 };
 
 }  // namespace internal

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -249,6 +250,102 @@ TEST(FastMarcherTest, SeedingTwiceKeepsTheSmallerMagnitude) {
   marcher.Seed(4, 1.5);
   marcher.Seed(4, 1.75);
   EXPECT_EQ(marcher.values()[4], 1.5);
+}
+
+// RetainedMarch is what one exact point-source march left, node by node,
+// and the bytes RetainedMarchMemory() held while the marcher lived.
+struct RetainedMarch {
+  std::vector<double> values;
+  std::vector<uint32_t> features;
+  std::vector<float> params;
+  size_t retained_while_marching = 0;
+};
+
+// MarchWithParams marches an exact point source at `source` on `grid`, with
+// a Bézier feature among the features (never the nearest one) so that the
+// marcher keeps per-node parameters too.
+RetainedMarch MarchWithParams(const Grid& grid, Vec2 source) {
+  Feature spline;
+  spline.kind = FeatureKind::kBezier;
+  spline.degree = 1;
+  spline.points = {{-50.0, -50.0}, {-40.0, -50.0}};
+  spline.weights = {1.0, 1.0};
+  const std::vector<Feature> features = {testing::PointSourceFeature(source), spline};
+  FastMarcher marcher(grid, Scheme::kExact, features);
+  SeedPointSource(marcher, source);
+  EXPECT_TRUE(marcher.MarchUntil(std::numeric_limits<double>::infinity()));
+  RetainedMarch out;
+  out.retained_while_marching = RetainedMarchMemory();
+  for (uint32_t n = 0; n < grid.node_count(); ++n) {
+    out.values.push_back(marcher.values()[n]);
+    out.features.push_back(marcher.features()[n]);
+    out.params.push_back(marcher.feature_params()[n]);
+  }
+  return out;
+}
+
+// The grid of the retention tests: 1501 x 1501 nodes, so that each of the
+// four per-node arrays (1 to 8 bytes a node) is at least 2 MiB.
+Grid RetentionGrid() { return PointSourceGrid(1500.0, 1.0); }
+
+TEST(FastMarcherTest, RetainedMemoryGivesTheSameMarch) {
+  const Grid grid = RetentionGrid();
+  RetainMarchMemory(0);
+  const RetainedMarch fresh = MarchWithParams(grid, {1000.3, 200.7});
+  EXPECT_EQ(RetainedMarchMemory(), 0u);
+
+  RetainMarchMemory(size_t{1} << 30);
+  // A march from elsewhere leaves every array dirty: Alive states, other
+  // values and parameters.
+  MarchWithParams(grid, {300.5, 700.25});
+  const size_t kept = RetainedMarchMemory();
+  EXPECT_GE(kept, static_cast<size_t>(grid.node_count()) * (8 + 1 + 4 + 4));
+  const RetainedMarch reused = MarchWithParams(grid, {1000.3, 200.7});
+  // All four arrays were taken from the store while the march ran...
+  EXPECT_EQ(reused.retained_while_marching, 0u);
+  // ... and given back after.
+  EXPECT_EQ(RetainedMarchMemory(), kept);
+  RetainMarchMemory(0);
+  EXPECT_EQ(RetainedMarchMemory(), 0u);
+
+  ASSERT_EQ(reused.values.size(), fresh.values.size());
+  uint64_t differing = 0;
+  for (size_t n = 0; n < fresh.values.size(); ++n) {
+    if (std::memcmp(&reused.values[n], &fresh.values[n], sizeof(double)) != 0 ||
+        reused.features[n] != fresh.features[n] ||
+        std::memcmp(&reused.params[n], &fresh.params[n], sizeof(float)) != 0) {
+      ++differing;
+    }
+  }
+  EXPECT_EQ(differing, 0u);
+}
+
+TEST(FastMarcherTest, RetainedMemoryStaysWithinItsLimitAndItsSizes) {
+  const Grid grid = RetentionGrid();
+  // 5 MiB holds the states (2.25 MB, mapped as 4 MiB) and nothing larger.
+  RetainMarchMemory(size_t{5} << 20);
+  MarchWithParams(grid, {700.0, 700.0});
+  EXPECT_GT(RetainedMarchMemory(), 0u);
+  EXPECT_LE(RetainedMarchMemory(), size_t{5} << 20);
+
+  // 19 MiB holds the values (18 MiB; the marcher frees them last) alone. A
+  // march whose values need more than half of that takes them (and gives
+  // them back, the last again); one whose arrays all need less reuses
+  // nothing, and the store keeps them while it runs.
+  RetainMarchMemory(size_t{19} << 20);
+  MarchWithParams(grid, {700.0, 700.0});
+  const size_t kept = RetainedMarchMemory();
+  EXPECT_GE(kept, size_t{16} << 20);
+  const RetainedMarch half = MarchWithParams(PointSourceGrid(1200.0, 1.0), {300.0, 300.0});
+  EXPECT_EQ(half.retained_while_marching, 0u);
+  EXPECT_EQ(RetainedMarchMemory(), kept);
+  const RetainedMarch small = MarchWithParams(PointSourceGrid(700.0, 1.0), {300.0, 300.0});
+  EXPECT_EQ(small.retained_while_marching, kept);
+  // Lowering the limit returns what is beyond it.
+  RetainMarchMemory(size_t{8} << 20);
+  EXPECT_LE(RetainedMarchMemory(), size_t{8} << 20);
+  RetainMarchMemory(0);
+  EXPECT_EQ(RetainedMarchMemory(), 0u);
 }
 
 }  // namespace

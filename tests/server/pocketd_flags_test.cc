@@ -19,6 +19,7 @@ TEST(PocketdFlagsTest, DefaultsWithNoArguments) {
   EXPECT_EQ(f->server.limits.max_grid_nodes, kDefaultMaxGridNodes);
   EXPECT_EQ(f->grace, std::chrono::seconds(30));
   EXPECT_EQ(f->log_level, "info");
+  EXPECT_EQ(f->retain_march_mib, 512u);
   EXPECT_FALSE(f->help);
 }
 
@@ -26,7 +27,7 @@ TEST(PocketdFlagsTest, EveryFlagBothSpellings) {
   absl::StatusOr<PocketdFlags> f = ParsePocketdFlags(
       {"--listen=0.0.0.0:0", "--workers", "3", "--queue=7", "--max-grid-nodes", "1000000",
        "--max-segments=500", "--max-request-bytes=65536", "--grace=2.5", "--stall-timeout", "4",
-       "--log-level=debug", "--port-file", "/tmp/p"});
+       "--log-level=debug", "--port-file", "/tmp/p", "--retain-march-memory", "0"});
   ASSERT_TRUE(f.ok()) << f.status();
   EXPECT_EQ(f->server.listen, "0.0.0.0:0");
   EXPECT_EQ(f->server.workers, 3u);
@@ -38,14 +39,23 @@ TEST(PocketdFlagsTest, EveryFlagBothSpellings) {
   EXPECT_EQ(f->server.stall_timeout, std::chrono::seconds(4));
   EXPECT_EQ(f->log_level, "debug");
   EXPECT_EQ(f->port_file, "/tmp/p");
+  EXPECT_EQ(f->retain_march_mib, 0u);
 }
 
 TEST(PocketdFlagsTest, ErrorsNameTheFlag) {
-  const std::vector<std::vector<std::string>> bad = {
-      {"--workers=-1"},      {"--workers=many"},        {"--queue"},
-      {"--grace=-3"},        {"--log-level=verbose"},   {"--max-grid-nodes=0"},
-      {"--listen=noport"},   {"--frobnicate=1"},        {"positional"},
-      {"--stall-timeout=0"}, {"--max-request-bytes=12"}};
+  const std::vector<std::vector<std::string>> bad = {{"--workers=-1"},
+                                                     {"--workers=many"},
+                                                     {"--queue"},
+                                                     {"--grace=-3"},
+                                                     {"--log-level=verbose"},
+                                                     {"--max-grid-nodes=0"},
+                                                     {"--listen=noport"},
+                                                     {"--frobnicate=1"},
+                                                     {"positional"},
+                                                     {"--stall-timeout=0"},
+                                                     {"--max-request-bytes=12"},
+                                                     {"--retain-march-memory=-1"},
+                                                     {"--retain-march-memory=99999999"}};
   for (const auto& args : bad) {
     absl::StatusOr<PocketdFlags> f = ParsePocketdFlags(args);
     ASSERT_FALSE(f.ok()) << args[0];
@@ -62,7 +72,7 @@ TEST(PocketdFlagsTest, HelpDocumentsEveryFlag) {
   const std::string usage = PocketdUsage();
   for (const char* flag : {"--listen", "--workers", "--queue", "--max-grid-nodes", "--max-segments",
                            "--max-request-bytes", "--grace", "--stall-timeout", "--log-level",
-                           "--port-file", "--help"}) {
+                           "--port-file", "--retain-march-memory", "--help"}) {
     EXPECT_NE(usage.find(flag), std::string::npos) << flag;
   }
 }
