@@ -103,19 +103,21 @@ inline constexpr uint32_t kNoFeature = std::numeric_limits<uint32_t>::max();
 // region and not a seed).
 inline constexpr double kUnreached = -std::numeric_limits<double>::infinity();
 
-// RetainMarchMemory sets how many bytes of finished marches' per-node arrays
-// (values, states, features: 13 bytes per node for kExact, 9 otherwise) the
-// process keeps mapped for later marches to reuse, and returns what it
-// retained beyond that to the kernel. The default, 0, keeps nothing: every
-// array goes back when its march ends. A server running job after job wants
-// a limit of a few large jobs' arrays: reusing mapped memory spares the
-// kernel's zeroing and backing of fresh pages (see internal/node_array.h).
-// Arrays under 2 MiB are never retained; a retained array is reused for one
-// of at most its size and at least half of it. Thread-safe; results never
-// depend on it.
+// RetainMarchMemory sets how many bytes of per-node arrays (values, states,
+// features: 13 bytes per node for kExact, 9 otherwise) the process may hold
+// for marches, in use and kept from finished marches together, and returns
+// what it kept beyond that to the kernel. A finished march's arrays are kept
+// while they fit beside the arrays in use, and a later march reuses one that
+// is at least its need and at most 1/8 more; a march that finds none to
+// reuse first returns kept ones, oldest first, until its own fit. So
+// retention never takes a process past the larger of the limit and what its
+// running marches hold. Reusing mapped memory spares the kernel's zeroing
+// and backing of fresh pages (internal/node_array.h). The default, 0, keeps
+// nothing: a one-shot caller's arrays go back when its march ends. Arrays
+// under 2 MiB are never kept. Thread-safe; results never depend on it.
 void RetainMarchMemory(size_t bytes);
 
-// RetainedMarchMemory returns the bytes RetainMarchMemory's store holds now.
+// RetainedMarchMemory returns the bytes kept from finished marches now.
 size_t RetainedMarchMemory();
 
 // FastMarcher solves phi on a grid. Usage: Seed() every initialized node,

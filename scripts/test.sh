@@ -58,7 +58,8 @@ stage_took ASan+UBSan "$start"
 # ---- Stage: TSan. The service tests (tests/server: the queue, the reactor,
 # cancellation, drain; tests/reliability's fault tests; the worker pool), the
 # toolpath tests of a job's second thread (core/internal/level_thread.h:
-# levels built while the march goes on) and the canary that proves races in
+# levels built while the march goes on), the march-memory store shared by
+# two threads (RetainMarchMemory) and the canary that proves races in
 # our code still show under
 # tests/sanitizers/tsan.supp (which hides only races inside Debian's
 # uninstrumented gRPC, protobuf and abseil). Left out: three tests whose
@@ -70,13 +71,14 @@ tsan="$root/build/tsan"
 echo "test.sh: TSan stage: $tsan"
 cmake -S "$root" -B "$tsan" "${san_cmake[@]}" -DPOCKETING_SANITIZE=thread
 ninja -C "$tsan" -j "$jobs" job_runner_test worker_pool_test pocketing_service_test \
-  pocketd_process_test fault_test tsan_canary toolpath_test
+  pocketd_process_test fault_test tsan_canary toolpath_test fast_marcher_test
 TSAN_OPTIONS="suppressions=$root/tests/sanitizers/tsan.supp second_deadlock_stack=1" \
   ctest --test-dir "$tsan" --output-on-failure -j "$jobs" --timeout 600 \
     -L '^(server|reliability|sanitizer)$' \
     -E 'DeadlinePassingDuringValidationRunsNothing|DeadlinePassingInTheQueueFreesTheSlot|DeadlinePassingWhileMarchingStopsTheWorkerSoon|sigterm_load_test'
 TSAN_OPTIONS="suppressions=$root/tests/sanitizers/tsan.supp second_deadlock_stack=1" \
-  ctest --test-dir "$tsan" --output-on-failure -j "$jobs" --timeout 600 -L '^core$' -R 'LevelThread'
+  ctest --test-dir "$tsan" --output-on-failure -j "$jobs" --timeout 600 -L '^core$' \
+    -R 'LevelThread|RetainedMemoryIsSharedBetweenThreads'
 stage_took TSan "$start"
 # ---- End of the TSan stage.
 

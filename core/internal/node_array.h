@@ -90,22 +90,31 @@ inline void Unmap(void* p, size_t bytes) {
 // march. A server running job after job wants that; a one-shot caller does
 // not (the memory would stay mapped after its job). Thread-safe.
 
-// RetainNodeMemory sets the limit (bytes) and unmaps what is retained beyond
-// it, oldest first.
+// RetainNodeMemory sets the limit (bytes) and unmaps retained mappings,
+// oldest first, until what reusable arrays in use hold and what is
+// retained fit in it (or nothing is retained). The store keeps that
+// invariant throughout (node_array.cc), so retention never takes a process
+// past the larger of the limit and what its running marches hold.
 void RetainNodeMemory(size_t bytes);
 
-// RetainedNodeMemory returns the bytes currently retained.
+// RetainedNodeMemory returns the bytes currently retained, NodeMemoryInUse
+// those of the reusable arrays that exist now.
 size_t RetainedNodeMemory();
+size_t NodeMemoryInUse();
 
-// TakeRetained returns a retained mapping of at least `bytes` (a MappedBytes
-// value) and at most twice that, the smallest there is, and sets *mapped to
-// its length; nullptr when there is none. Its contents are whatever its last
-// array left.
+// TakeRetained returns the smallest retained mapping of at least `bytes` (a
+// MappedBytes value) and at most 1/8 more, counted in use from now, and sets
+// *mapped to its length; its contents are whatever its last array left.
+// When there is none it unmaps retained mappings, oldest first, to make
+// room for `bytes`, and returns nullptr: map fresh, then NoteMapped.
 void* TakeRetained(size_t bytes, size_t* mapped);
 
-// GiveBack retains the mapping [p, p + mapped) (from MapZeroed, or from
-// TakeRetained) within the limit, unmapping the oldest retained ones to make
-// room, or unmaps it when it is larger than the limit.
+// NoteMapped counts a fresh mapping of a reusable array in use.
+void NoteMapped(size_t mapped);
+
+// GiveBack takes back a reusable array's mapping [p, p + mapped): it is
+// retained if it fits in the limit beside what is in use (older mappings
+// are unmapped to make room), else unmapped.
 void GiveBack(void* p, size_t mapped);
 
 // NodeMemory says where a NodeArray's memory may come from.
@@ -139,6 +148,7 @@ class NodeArray {
       }
     }
     data_ = static_cast<T*>(MapZeroed(size * sizeof(T)));
+    if (reusable_) NoteMapped(bytes_);
   }
   ~NodeArray() { Release(); }
   NodeArray(const NodeArray&) = delete;

@@ -9,8 +9,10 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <thread>
 #include <vector>
 
+#include "core/internal/node_array.h"
 #include "tests/testing/fixtures.h"
 
 namespace pocketing {
@@ -321,31 +323,68 @@ TEST(FastMarcherTest, RetainedMemoryGivesTheSameMarch) {
 }
 
 TEST(FastMarcherTest, RetainedMemoryStaysWithinItsLimitAndItsSizes) {
-  const Grid grid = RetentionGrid();
-  // 5 MiB holds the states (2.25 MB, mapped as 4 MiB) and nothing larger.
-  RetainMarchMemory(size_t{5} << 20);
-  MarchWithParams(grid, {700.0, 700.0});
-  EXPECT_GT(RetainedMarchMemory(), 0u);
-  EXPECT_LE(RetainedMarchMemory(), size_t{5} << 20);
-
-  // 19 MiB holds the values (18 MiB; the marcher frees them last) alone. A
-  // march whose values need more than half of that takes them (and gives
-  // them back, the last again); one whose arrays all need less reuses
-  // nothing, and the store keeps them while it runs.
+  const Grid grid = RetentionGrid();  // values 18 MiB, states 4, features 10, parameters 10
+  // 19 MiB: the arrays are given back parameters first, values last, and
+  // each is kept only if it fits beside those still in use: the values alone.
   RetainMarchMemory(size_t{19} << 20);
   MarchWithParams(grid, {700.0, 700.0});
-  const size_t kept = RetainedMarchMemory();
-  EXPECT_GE(kept, size_t{16} << 20);
-  const RetainedMarch half = MarchWithParams(PointSourceGrid(1200.0, 1.0), {300.0, 300.0});
-  EXPECT_EQ(half.retained_while_marching, 0u);
-  EXPECT_EQ(RetainedMarchMemory(), kept);
+  EXPECT_EQ(internal::NodeMemoryInUse(), 0u);
+  EXPECT_EQ(RetainedMarchMemory(), size_t{18} << 20);
+  // A march whose values (4 MiB) cannot reuse 18 MiB (more than 1/8 over)
+  // returns them to make room for its own: store and arrays in use never
+  // exceed the limit.
   const RetainedMarch small = MarchWithParams(PointSourceGrid(700.0, 1.0), {300.0, 300.0});
-  EXPECT_EQ(small.retained_while_marching, kept);
+  EXPECT_EQ(small.retained_while_marching, 0u);
+  EXPECT_EQ(RetainedMarchMemory(), size_t{4} << 20);
+
+  // With room for everything: a march on a grid of 1.44e6 nodes needs 12
+  // and 6 MiB arrays, and none of the kept 18, 10 and 4 MiB ones is within
+  // 1/8 over: it reuses nothing, and the store keeps them while it runs.
+  RetainMarchMemory(size_t{1} << 30);
+  MarchWithParams(grid, {700.0, 700.0});
+  const size_t kept = RetainedMarchMemory();
+  EXPECT_EQ(kept, size_t{18 + 4 + 10 + 10} << 20);
+  const RetainedMarch other = MarchWithParams(PointSourceGrid(1200.0, 1.0), {300.0, 300.0});
+  EXPECT_EQ(other.retained_while_marching, kept);
   // Lowering the limit returns what is beyond it.
   RetainMarchMemory(size_t{8} << 20);
   EXPECT_LE(RetainedMarchMemory(), size_t{8} << 20);
   RetainMarchMemory(0);
   EXPECT_EQ(RetainedMarchMemory(), 0u);
+  EXPECT_EQ(internal::NodeMemoryInUse(), 0u);
+}
+
+TEST(FastMarcherTest, RetainedMemoryIsSharedBetweenThreads) {
+  // Two threads march alternately from two sources on a grid whose values
+  // (2.9 MB) are kept; each march must match a fresh one. Run under TSan
+  // too (scripts/test.sh).
+  const Grid grid = PointSourceGrid(600.0, 1.0);
+  const Vec2 sources[2] = {{100.5, 200.25}, {450.3, 500.7}};
+  RetainMarchMemory(0);
+  const RetainedMarch fresh[2] = {MarchWithParams(grid, sources[0]),
+                                  MarchWithParams(grid, sources[1])};
+  RetainMarchMemory(size_t{64} << 20);
+  std::vector<uint64_t> differing(2, 0);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 2; ++t) {
+    threads.emplace_back([&, t] {
+      for (int round = 0; round < 4; ++round) {
+        const int which = (t + round) % 2;
+        const RetainedMarch got = MarchWithParams(grid, sources[which]);
+        if (std::memcmp(got.values.data(), fresh[which].values.data(),
+                        got.values.size() * sizeof(double)) != 0 ||
+            got.features != fresh[which].features) {
+          ++differing[t];
+        }
+      }
+    });
+  }
+  for (std::thread& thread : threads) thread.join();
+  EXPECT_EQ(differing[0] + differing[1], 0u);
+  EXPECT_GT(RetainedMarchMemory(), 0u);
+  RetainMarchMemory(0);
+  EXPECT_EQ(RetainedMarchMemory(), 0u);
+  EXPECT_EQ(internal::NodeMemoryInUse(), 0u);
 }
 
 }  // namespace
