@@ -12,6 +12,8 @@ every line) as it arrives on the pipe. Per job it reports, in seconds:
   job           from the `accepted` event to the `summary` event
   share         first_level / job
   server_total  the summary's own total_seconds (pocketd's clock)
+  server_initialize  the summary's initialize_seconds (the grid arrays'
+                set-up and the seeding)
 
 `accepted` is the server's first event, so the CLI's start-up and the
 connection are left out of both. The first job of a fresh pocketd is
@@ -46,13 +48,14 @@ def run_job(pocket, port, args):
                     t[kind] = now
                     if kind == "summary":
                         t["server_total"] = event["summary"].get("totalSeconds", 0.0)
+                        t["server_initialize"] = event["summary"].get("initializeSeconds", 0.0)
         err = p.stderr.read()
         if p.wait(timeout=args.timeout) != 0 or not {"accepted", "level", "summary"} <= t.keys():
             sys.exit(f"pocketd_first_level: job failed: {err.strip()}")
     first = t["level"] - t["accepted"]
     job = t["summary"] - t["accepted"]
     return {"first_level": first, "job": job, "share": first / job,
-            "server_total": t["server_total"]}
+            "server_total": t["server_total"], "server_initialize": t["server_initialize"]}
 
 
 def main():

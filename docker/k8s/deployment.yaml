@@ -11,6 +11,9 @@
 #   --max-request-bytes=4194304    waiting requests (queue 4 + validation 64
 #                                  + 2 running) hold at most 280 MiB
 #   20 + 604 + 280 = 904 MiB < 1 GiB.
+#   --retain-march-memory (default 512 MiB) keeps finished jobs' grid arrays
+#   within the larger of 512 MiB and what running jobs' arrays hold (a
+#   reused array at most 1/8 over its need): at most 71 MiB more, 975 MiB.
 # tests/deploy/manifests_test.py checks the ports, probes and grace period
 # against pocketd's flags and runs pocketd with these arguments.
 apiVersion: apps/v1
