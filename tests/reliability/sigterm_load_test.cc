@@ -37,7 +37,7 @@ namespace {
 using std::chrono::milliseconds;
 using Clock = std::chrono::steady_clock;
 
-constexpr milliseconds kGrace(1000);
+constexpr milliseconds kGrace(250);
 // kExitBound bounds the time from SIGTERM to exit: the grace, then the
 // server's flush of cancelled calls and its shutdown (pocketing_server.h).
 constexpr milliseconds kExitBound(kGrace + milliseconds(15000));
@@ -46,8 +46,10 @@ constexpr milliseconds kExitBound(kGrace + milliseconds(15000));
 constexpr milliseconds kCallDeadline(60000);
 
 // LongJob: a 100 x 100 rectangle at h = 0.05 (2001^2 nodes, ~250 levels of
-// ~8000 points): seconds of work, far beyond the 1 s grace (with a stepover
-// of 0.5 it had come down to about 0.7 s on the development machine).
+// ~8000 points): 1.2-1.3 s of pocketd's time alone on the development
+// machine (2026-12-17), several times the 0.25 s grace. With a grace of 1 s
+// the two running jobs had come to finish within it now and then, and the
+// test to count fewer than five cancelled.
 v1::GenerateToolpathRequest LongJob() {
   return testing::RectangleRequest(100, 100, 0.5, 0.2, 0.05);
 }
@@ -65,8 +67,11 @@ struct Outcome {
   bool summary_elsewhere = false;  // a summary that is not the last event
 };
 
+// Call runs one call to its end. `accepted` (when given) counts the call once
+// its first event (the `accepted` event, sent only for a job the pool took)
+// arrives, `streaming` once its first level does.
 Outcome Call(v1::PocketingService::Stub& stub, const v1::GenerateToolpathRequest& request,
-             std::atomic<int>* streaming) {
+             std::atomic<int>* accepted, std::atomic<int>* streaming) {
   Outcome out;
   grpc::ClientContext context;
   context.set_deadline(std::chrono::system_clock::now() + kCallDeadline);
@@ -74,8 +79,11 @@ Outcome Call(v1::PocketingService::Stub& stub, const v1::GenerateToolpathRequest
       stub.GenerateToolpath(&context, request);
   v1::GenerateToolpathResponse event;
   bool counted = false;
+  bool first = true;
   bool last_was_summary = false;
   while (reader->Read(&event)) {
+    if (first && accepted != nullptr) accepted->fetch_add(1);
+    first = false;
     if (last_was_summary) out.summary_elsewhere = true;
     last_was_summary = event.has_summary();
     if (event.has_level()) {
@@ -97,7 +105,7 @@ Outcome Call(v1::PocketingService::Stub& stub, const v1::GenerateToolpathRequest
 TEST(SigtermUnderLoadTest, EveryCallEndsCompleteOrUnavailableAndPocketdExitsZero) {
   absl::StatusOr<load::PocketdProcess> server = load::PocketdProcess::Start(
       POCKETD_PATH,
-      {"--workers=2", "--queue=3", "--grace=1", "--max-grid-nodes=4200000", "--log-level=info"},
+      {"--workers=2", "--queue=3", "--grace=0.25", "--max-grid-nodes=4200000", "--log-level=info"},
       ::testing::TempDir() + "/sigterm_load_pocketd.log", milliseconds(30000));
   ASSERT_TRUE(server.ok()) << server.status().message();
   auto channel = testing::Channel(server->address());
@@ -105,23 +113,27 @@ TEST(SigtermUnderLoadTest, EveryCallEndsCompleteOrUnavailableAndPocketdExitsZero
 
   std::mutex mu;
   std::vector<Outcome> outcomes;
+  std::atomic<int> long_accepted{0};
   std::atomic<int> long_streaming{0};
   std::atomic<bool> stop_short{false};
   std::vector<std::thread> clients;
   // Two long jobs for the two workers, three more for the queue.
   for (int i = 0; i < 5; ++i) {
     clients.emplace_back([&] {
-      Outcome o = Call(*stub, LongJob(), &long_streaming);
+      Outcome o = Call(*stub, LongJob(), &long_accepted, &long_streaming);
       std::lock_guard<std::mutex> lock(mu);
       outcomes.push_back(o);
     });
   }
+  // Every long job must hold its place (running or queued) before the short
+  // jobs start: a short job in a queue slot would have a long one refused.
+  ASSERT_TRUE(testing::WaitUntil([&] { return long_accepted.load() >= 5; }, milliseconds(30000)));
   // Two clients sending short jobs until well after SIGTERM (each loop ends
   // after 200 calls at most, or when told).
   for (int i = 0; i < 2; ++i) {
     clients.emplace_back([&] {
       for (int n = 0; n < 200 && !stop_short.load(); ++n) {
-        Outcome o = Call(*stub, ShortJob(), nullptr);
+        Outcome o = Call(*stub, ShortJob(), nullptr, nullptr);
         std::lock_guard<std::mutex> lock(mu);
         outcomes.push_back(o);
       }
