@@ -91,24 +91,14 @@ FastMarcher::FastMarcher(const Grid& grid, Scheme scheme, std::span<const Featur
   // by the seeding and the march one page at a time. The bytes written are
   // the values' +inf and, in fresh arrays, zeros the kernel already put
   // there; a retained array's states and parameters are cleared instead.
+  // (Empty arrays, the features and parameters of other schemes, are
+  // no-ops: ZeroRange and TouchPages clamp to the array's size.)
   auto prepare = [this](uint64_t begin, uint64_t end) {
     std::fill(value_.data() + begin, value_.data() + end, kInf);
-    constexpr uint64_t kPage = 4096;
-    if (state_.zeroed()) {
-      for (uint64_t k = begin; k < end; k += kPage) state_[k] = kFar;
-    } else {
-      std::fill(state_.data() + begin, state_.data() + end, kFar);
-    }
-    if (!feature_.empty() && feature_.zeroed()) {
-      for (uint64_t k = begin; k < end; k += kPage / sizeof(uint32_t)) feature_[k] = 0;
-    }
-    if (!feature_t_.empty()) {
-      if (feature_t_.zeroed()) {
-        for (uint64_t k = begin; k < end; k += kPage / sizeof(float)) feature_t_[k] = 0.0f;
-      } else {
-        std::fill(feature_t_.data() + begin, feature_t_.data() + end, 0.0f);
-      }
-    }
+    static_assert(kFar == 0);
+    state_.ZeroRange(begin, end);
+    if (feature_.zeroed()) feature_.TouchPages(begin, end);
+    feature_t_.ZeroRange(begin, end);  // zero: 0.0f
   };
   if (n < kNodesForTwoThreads) {
     prepare(0, n);

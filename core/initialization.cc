@@ -198,10 +198,10 @@ ExactBand SeedExactBand(const Boundary& boundary, double width, double keep_from
       };
       std::vector<Interval> intervals;
       std::vector<std::pair<int64_t, int64_t>> spans;  // [i0, i1], inclusive
-      // The row's best distance, feature and closest point per node.
-      std::vector<double> best(grid.width);
+      // The row's closest point (its distance the best so far) and its
+      // feature per node.
+      std::vector<CurvePoint> best(grid.width);
       std::vector<uint32_t> best_feature(grid.width);
-      std::vector<CurvePoint> best_point(grid.width);
       const double max_i = static_cast<double>(grid.width) - 1.0;
       for (int64_t j = split[t]; j < split[t + 1]; ++j) {
         const double y = grid.origin.y + h * static_cast<double>(j);
@@ -229,8 +229,9 @@ ExactBand SeedExactBand(const Boundary& boundary, double width, double keep_from
           }
         }
         for (const auto& [i0, i1] : spans) {
-          std::fill(best.begin() + i0, best.begin() + i1 + 1,
-                    std::numeric_limits<double>::infinity());
+          for (int64_t i = i0; i <= i1; ++i) {
+            best[i].distance = std::numeric_limits<double>::infinity();
+          }
         }
         for (const Interval& in : intervals) {
           const Feature& f = features[in.feature];
@@ -245,10 +246,9 @@ ExactBand SeedExactBand(const Boundary& boundary, double width, double keep_from
               t = t > 0.0 ? (t < 1.0 ? t : 1.0) : 0.0;
               const Vec2 p = t == 1.0 ? f.b : f.a + ab * t;
               const double d = std::sqrt(SquaredNorm(Vec2{qx, y} - p));
-              if (d < best[i]) {
-                best[i] = d;
+              if (d < best[i].distance) {
+                best[i] = {t, p, d};
                 best_feature[i] = in.feature;
-                best_point[i] = {t, p, d};
               }
             }
             continue;
@@ -256,21 +256,20 @@ ExactBand SeedExactBand(const Boundary& boundary, double width, double keep_from
           for (int64_t i = in.i0; i <= in.i1; ++i) {
             const Vec2 q{grid.origin.x + h * static_cast<double>(i), y};
             const CurvePoint cp = ClosestPointNear(f, q, 0.0);
-            if (cp.distance < best[i]) {
-              best[i] = cp.distance;
+            if (cp.distance < best[i].distance) {
+              best[i] = cp;
               best_feature[i] = in.feature;
-              best_point[i] = cp;
             }
           }
         }
         const uint32_t row_base = static_cast<uint32_t>(j) * grid.width;
         for (const auto& [i0, i1] : spans) {
           for (int64_t i = i0; i <= i1; ++i) {
-            if (!(best[i] <= width)) continue;
+            const CurvePoint& cp = best[i];
+            if (!(cp.distance <= width)) continue;
             const uint32_t node = row_base + static_cast<uint32_t>(i);
             const Vec2 q{grid.origin.x + h * static_cast<double>(i), y};
             const uint32_t id = best_feature[i];
-            const CurvePoint& cp = best_point[i];
             const double d = cp.distance;
             const int side =
                 d > 0.0 ? boundary.Side(q, {id, cp.parameter, cp.point, cp.distance}) : 0;

@@ -848,7 +848,6 @@ std::optional<BoundaryPoint> Boundary::NearestWithin(Vec2 q, double limit) const
 
 int Boundary::SideNearJoint(Vec2 q, const BoundaryPoint& at) const {
   if (features_.empty() || at.feature >= features_.size()) return -1;
-  constexpr double kJointT = 1e-9;  // as in Side
   const Feature& f = features_[at.feature];
   const bool region_left = region_on_left(loop_of(at.feature));
   Vec2 n;

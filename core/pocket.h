@@ -173,8 +173,6 @@ class Boundary {
   // Inline where the closest point is inside a line or an arc: the march's
   // initialization asks it of every node of its band.
   int Side(Vec2 q, const BoundaryPoint& at) const {
-    // Closest points this near a joint (in t) use the joint's pseudo-normal.
-    constexpr double kJointT = 1e-9;
     if (at.feature < features_.size() && at.t > kJointT && at.t < 1.0 - kJointT &&
         features_[at.feature].kind != FeatureKind::kBezier) {
       // Away from joints, in closed form: q - at.point lies along the normal,
@@ -203,6 +201,9 @@ class Boundary {
   std::vector<Feature> features_;
   std::vector<LoopId> feature_loop_;
   std::vector<uint32_t> loop_begin_ = {0};  // loop_count() + 1 entries
+  // kJointT: Side treats a closest point this near a joint (in t) as the
+  // joint, whose pseudo-normal decides.
+  static constexpr double kJointT = 1e-9;
   // SideNearJoint is Side where the closest point is a joint (or on a
   // Bézier span, or `at` names no feature).
   int SideNearJoint(Vec2 q, const BoundaryPoint& at) const;

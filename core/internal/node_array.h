@@ -11,8 +11,10 @@
 #ifndef POCKETING_CORE_INTERNAL_NODE_ARRAY_H_
 #define POCKETING_CORE_INTERNAL_NODE_ARRAY_H_
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <new>
 #include <span>
 #include <type_traits>
@@ -188,6 +190,27 @@ class NodeArray {
   // zeroed reports whether every element started with every byte zero (a
   // fresh mapping); false for a retained one.
   bool zeroed() const { return zeroed_; }
+
+  // TouchPages writes a zero element at `begin` and then every 4 KiB from
+  // there, up to `end` (clamped to size()): in a fresh array that is what
+  // has the kernel zero and back each page now, not at the first use.
+  void TouchPages(size_t begin, size_t end) {
+    constexpr size_t kStep = std::max<size_t>(1, 4096 / sizeof(T));
+    for (size_t k = begin; k < std::min(end, size_); k += kStep) {
+      std::memset(&data_[k], 0, sizeof(T));
+    }
+  }
+
+  // ZeroRange makes every element in [begin, end) (clamped to size()) all
+  // zero bytes: in a zeroed() array it only touches the pages (TouchPages),
+  // in a retained one it writes every element.
+  void ZeroRange(size_t begin, size_t end) {
+    if (zeroed_) {
+      TouchPages(begin, end);
+    } else if (begin < std::min(end, size_)) {
+      std::memset(data_ + begin, 0, (std::min(end, size_) - begin) * sizeof(T));
+    }
+  }
 
  private:
   void Release() {

@@ -387,5 +387,28 @@ TEST(FastMarcherTest, RetainedMemoryIsSharedBetweenThreads) {
   EXPECT_EQ(internal::NodeMemoryInUse(), 0u);
 }
 
+TEST(FastMarcherTest, ZeroRangeClearsARetainedArrayWithinItsSize) {
+  // One huge page of bytes: kept when freed, then reused dirty.
+  constexpr size_t kSize = internal::kHugePage;
+  RetainMarchMemory(size_t{8} << 20);
+  {
+    internal::NodeArray<uint8_t> dirty(kSize, internal::NodeMemory::kMayReuse);
+    ASSERT_TRUE(dirty.zeroed());
+    std::memset(dirty.data(), 0xAB, kSize);
+  }
+  ASSERT_EQ(RetainedMarchMemory(), kSize);
+  {
+    internal::NodeArray<uint8_t> reused(kSize, internal::NodeMemory::kMayReuse);
+    ASSERT_FALSE(reused.zeroed());
+    reused.ZeroRange(4096, kSize + 4096);  // past the end: clamped to the size
+    const uint8_t* p = reused.data();
+    EXPECT_EQ(std::count(p, p + 4096, uint8_t{0xAB}), 4096);
+    EXPECT_EQ(std::count(p + 4096, p + kSize, uint8_t{0}), static_cast<ptrdiff_t>(kSize - 4096));
+  }
+  RetainMarchMemory(0);
+  EXPECT_EQ(RetainedMarchMemory(), 0u);
+  EXPECT_EQ(internal::NodeMemoryInUse(), 0u);
+}
+
 }  // namespace
 }  // namespace pocketing
