@@ -20,6 +20,14 @@ if(POCKETING_BUILD_TESTS)
   endforeach()
 endif()
 
+# The queue-order experiment of README "Speed" (not part of the suite).
+add_executable(order_probe order_probe.cc)
+target_link_libraries(order_probe PRIVATE pocketing_core pocketing_fixtures)
+if(POCKETING_BUILD_TESTS)
+  add_test(NAME order_probe_march_is_untidy_by_one_bucket COMMAND order_probe --side 401 --check)
+  set_tests_properties(order_probe_march_is_untidy_by_one_bucket PROPERTIES LABELS bench TIMEOUT 60)
+endif()
+
 # The Clipper peer (Boost Software License), only when libpolyclipping-dev is
 # installed.
 find_path(POCKETING_CLIPPER_INCLUDE_DIR polyclipping/clipper.hpp)

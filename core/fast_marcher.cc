@@ -356,7 +356,7 @@ void FastMarcher::Expand(uint32_t slot, uint32_t i, uint32_t j) {
       const double diagonal = DiagonalSolution(n.i, n.j);
       t = first ? std::min(AxisSolution(n.i, n.j), diagonal) : diagonal;
     }
-    Offer(to, t);
+    Offer(to, state, t);
   }
 }
 
@@ -364,11 +364,7 @@ void FastMarcher::ExactUpdate(uint32_t from, uint32_t to, uint32_t i, uint32_t j
   const uint32_t f = feature_[from];
   const CurvePoint cp = ClosestPointNear(boundary_features_[f], grid_.Position(i, j),
                                          keep_params_ ? feature_t_[from] : 0.0f);
-  if (state == kFar || cp.distance < value_[to]) {
-    feature_[to] = f;
-    if (keep_params_) feature_t_[to] = static_cast<float>(cp.parameter);
-    Offer(to, cp.distance);
-  }
+  OfferExact(to, state, f, cp);
 }
 
 void FastMarcher::ExpandInterior(uint32_t slot, uint32_t i, uint32_t j) {
@@ -396,11 +392,7 @@ void FastMarcher::ExpandInterior(uint32_t slot, uint32_t i, uint32_t j) {
       const uint8_t state = state_[n];
       if (state >= kAlive || (state == kTrial && feature_[n] == f)) continue;
       const CurvePoint cp = ClosestPointNear(feature, grid_.Position(i + kDi[k], j + kDj[k]), seed);
-      if (state == kFar || cp.distance < value_[n]) {
-        feature_[n] = f;
-        if (keep_params_) feature_t_[n] = static_cast<float>(cp.parameter);
-        Offer(n, cp.distance);
-      }
+      OfferExact(n, state, f, cp);
     }
     return;
   }
@@ -447,7 +439,7 @@ void FastMarcher::ExpandStencils(uint32_t slot, const int64_t* offset, const uin
       const double d = diagonal(n, row[k]);
       t = first ? std::min(axis(n, row[k]), d) : d;
     }
-    Offer(n, t);
+    Offer(n, state, t);
   }
 }
 

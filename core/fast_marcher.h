@@ -286,13 +286,29 @@ class FastMarcher {
   // AxisSolution and DiagonalSolution solve one stencil at node (i, j).
   double AxisSolution(uint32_t i, uint32_t j) const;
   double DiagonalSolution(uint32_t i, uint32_t j) const;
-  // Offer lowers the tentative value of a not-yet-Alive node to t when t is
-  // smaller, queueing it.
-  void Offer(uint32_t slot, double t) {
-    if (!(t < value_[slot])) return;  // +inf for a Far node
-    state_[slot] = kTrial;
+  // Offer lowers the tentative value of a node in `state` (kFar or kTrial,
+  // as the caller just read it) to t when t is smaller, queueing it, and
+  // reports whether it did. A Far node's value is +inf, so it is not loaded:
+  // on a large grid a Far node's line is often not in cache yet, and a load
+  // that misses holds the march up where a store does not (pinned, 1.6e7-
+  // node point source, exact: 8.5% less time per node; README.md, Speed).
+  bool Offer(uint32_t slot, uint8_t state, double t) {
+    if (state == kFar) {
+      if (!(t < std::numeric_limits<double>::infinity())) return false;
+      state_[slot] = kTrial;
+    } else if (!(t < value_[slot])) {
+      return false;
+    }
     value_[slot] = t;
     queue_.Push(t, slot);
+    return true;
+  }
+  // OfferExact is Offer for kExact: the node takes feature f, and the
+  // closest point's parameter where parameters are kept, with the value.
+  void OfferExact(uint32_t slot, uint8_t state, uint32_t f, const CurvePoint& cp) {
+    if (!Offer(slot, state, cp.distance)) return;
+    feature_[slot] = f;
+    if (keep_params_) feature_t_[slot] = static_cast<float>(cp.parameter);
   }
   void ExactUpdate(uint32_t from, uint32_t to, uint32_t i, uint32_t j, uint8_t state);
   // ExpandInterior is Expand for a node none of whose eight neighbours is
