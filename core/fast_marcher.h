@@ -291,7 +291,7 @@ class FastMarcher {
   // reports whether it did. A Far node's value is +inf, so it is not loaded:
   // on a large grid a Far node's line is often not in cache yet, and a load
   // that misses holds the march up where a store does not (pinned, 1.6e7-
-  // node point source, exact: 8.5% less time per node; README.md, Speed).
+  // node point source, exact: 6-7% less time per node; README.md, Speed).
   bool Offer(uint32_t slot, uint8_t state, double t) {
     if (state == kFar) {
       if (!(t < std::numeric_limits<double>::infinity())) return false;
