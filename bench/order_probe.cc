@@ -2,9 +2,9 @@
 //
 // order_probe: how much of the point-source exact march's growth with N is
 // the order its queue hands it the nodes in (issue 7, README "Speed"). It
-// marches the point source with FastMarcher (kExact, or kAxis), logs the order nodes
-// became Alive (LogAliveFrom), and replays that order over fresh per-node
-// arrays of the marcher's layout (NodeLayout::Grouped: values, states,
+// marches the point source with FastMarcher (kExact, or kAxis), logs the
+// order nodes became Alive (LogAliveFrom), and replays that order over fresh
+// per-node arrays of the marcher's layout (NodeLayout::Grouped: values, states,
 // features), doing at each node only the memory work of a pop: read its
 // value and feature, read its eight neighbours' states (summed, so no branch
 // depends on them), write its state. No closest points, no queue, no
@@ -36,7 +36,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
-#include <numeric>
 #include <span>
 #include <vector>
 
