@@ -58,6 +58,7 @@ using pocketing::internal::NodeArray;
 constexpr double kBucketsPerCell = 16.0;
 
 struct Log {
+  Grid grid;                     // the point source's, as marched
   std::vector<uint32_t> slots;   // in the order they became Alive
   std::vector<int64_t> buckets;  // the bucket each came out of
   uint64_t marched = 0;          // FastMarcher::marched_count()
@@ -76,6 +77,7 @@ Log MarchAndLog(uint32_t side, Scheme scheme) {
   marcher.LogAliveFrom(&order, -std::numeric_limits<double>::infinity());
   marcher.MarchUntil(std::numeric_limits<double>::infinity());
   Log log;
+  log.grid = grid;
   log.marched = marcher.marched_count();
   log.bucket_width = h / kBucketsPerCell;
   const NodeLayout layout = NodeLayout::Grouped(grid);
@@ -164,7 +166,6 @@ int main(int argc, char** argv) {
     return 2;
   }
   const Log log = MarchAndLog(static_cast<uint32_t>(side), scheme);
-  const Grid grid = pocketing::testing::PointSourceGrid(50.0, 50.0 / (side - 1));
 
   if (check) {
     std::vector<uint32_t> seen = log.slots;
@@ -209,7 +210,7 @@ int main(int argc, char** argv) {
     std::printf(
         "{\"program\":\"order_probe\",\"side\":%lld,\"nodes\":%llu,\"order\":\"%s\","
         "\"replay_ns_per_node\":%.2f,\"same_line_fraction\":%.4f}\n",
-        side, static_cast<unsigned long long>(o.order->size()), o.name, Replay(*o.order, grid),
+        side, static_cast<unsigned long long>(o.order->size()), o.name, Replay(*o.order, log.grid),
         SameLineFraction(*o.order));
   }
   return 0;
