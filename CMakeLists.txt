@@ -18,8 +18,15 @@ set(POCKETING_SANITIZE "" CACHE STRING "Sanitizers to build with: '', 'address,u
 # coverage instrumentation. Build only the target request_fuzzer there.
 option(POCKETING_FUZZ "Build the libFuzzer target request_fuzzer (clang++)" OFF)
 
-# Warnings are errors in our own code. Third-party headers come in as SYSTEM.
-add_compile_options(-Wall -Wextra -Werror)
+# Warnings in our own code (third-party headers come in as SYSTEM). They are
+# errors for developers and CI (scripts/test.sh turns POCKETING_WERROR on), not
+# in a user's default build, where a newer compiler's new warning must not
+# stop the build.
+option(POCKETING_WERROR "Treat compiler warnings as errors" OFF)
+add_compile_options(-Wall -Wextra)
+if(POCKETING_WERROR)
+  add_compile_options(-Werror)
+endif()
 if(POCKETING_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "POCKETING_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++")

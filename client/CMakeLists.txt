@@ -24,8 +24,8 @@ add_library(pocketing_client_io STATIC
 )
 target_include_directories(pocketing_client_io PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pocketing_client_io
-  PUBLIC pocketing_proto absl::status absl::statusor absl::strings absl::str_format
-  PRIVATE LibXml2::LibXml2 Boost::headers)
+  PUBLIC pocketing_proto pocketing_core absl::status absl::statusor absl::strings absl::str_format
+  PRIVATE pocketing_runner LibXml2::LibXml2 Boost::headers)
 set_target_properties(pocketing_client_io PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # pocketing_client: the gRPC client of pocketd (deadlines, bounded retries,

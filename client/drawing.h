@@ -39,6 +39,9 @@ struct DrawingOptions {
   // layers, when not empty, restricts a DXF to entities on these layers
   // (exact, case-sensitive names). SVG ignores it.
   std::vector<std::string> layers;
+  // strict refuses a drawing with any stray piece (an open stroke, a
+  // branch, a degenerate curve) instead of skipping it with a warning.
+  bool strict = false;
 };
 
 // ImportedDrawing is a drawing read into pockets.
@@ -56,6 +59,11 @@ struct ImportedDrawing {
   // warnings lists what was read but not used (unsupported entities or
   // elements, zero-length curves), one line each.
   std::vector<std::string> warnings;
+  // segment_sources[k][j][s] names the place in the file that segment s of
+  // loop j of pockets[k] was read from (j = 0 the boundary, 1 + i island
+  // i), so that a server error's field path can be shown as a place in the
+  // drawing.
+  std::vector<std::vector<std::vector<std::string>>> segment_sources;
 };
 
 // RequestsForDrawing returns one request per pocket of `drawing`: a copy of

@@ -9,8 +9,10 @@
 #include <vector>
 
 #include "absl/status/status.h"
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
 #include "client/internal/curves.h"
 
 namespace pocketing::client {
@@ -298,7 +300,66 @@ std::string Comment(absl::string_view text) {
   return absl::StrCat("(", s, ")");
 }
 
+// kCommentWidth is the most text per comment line (Comment's limit), and
+// kMaxCommentLines the most lines of one wrapped comment: long server
+// messages stay readable on a controller's screen and within senders' line
+// limits.
+constexpr size_t kCommentWidth = 70;
+constexpr size_t kMaxCommentLines = 6;
+
+// CommentLines returns `text` as comment lines of at most kCommentWidth
+// characters each, broken at spaces where possible; the last line ends in
+// "..." when the text needs more than kMaxCommentLines.
+std::vector<std::string> CommentLines(absl::string_view text) {
+  std::vector<std::string> lines;
+  while (!text.empty() && lines.size() < kMaxCommentLines) {
+    if (text.size() <= kCommentWidth) {
+      lines.push_back(Comment(text));
+      return lines;
+    }
+    if (lines.size() + 1 == kMaxCommentLines) {
+      lines.push_back(Comment(absl::StrCat(text.substr(0, kCommentWidth - 3), "...")));
+      return lines;
+    }
+    size_t cut = text.rfind(' ', kCommentWidth);
+    if (cut == absl::string_view::npos || cut == 0) cut = kCommentWidth;
+    lines.push_back(Comment(text.substr(0, cut)));
+    text.remove_prefix(cut);
+    while (!text.empty() && text.front() == ' ') text.remove_prefix(1);
+  }
+  return lines;
+}
+
 }  // namespace
+
+std::optional<std::string> NothingToCutReason(
+    const std::vector<v1::GenerateToolpathResponse>& responses) {
+  const v1::JobSummary* summary = nullptr;
+  bool any_level = false;
+  for (const v1::GenerateToolpathResponse& r : responses) {
+    if (r.has_summary()) summary = &r.summary();
+    if (r.has_passes()) {
+      for (const v1::MachiningPass& p : r.passes().passes()) {
+        if (p.points_size() > 0) return std::nullopt;
+      }
+    }
+    if (!r.has_level()) continue;
+    any_level = true;
+    for (const v1::Contour& c : r.level().contours()) {
+      if (c.segments_size() > 0 || c.points_size() > 0) return std::nullopt;
+    }
+  }
+  if (summary != nullptr) {
+    // The summary's warning that says why (core/toolpath.cc: "the tool
+    // (radius R) does not fit anywhere in the pocket: ..."; the machining
+    // plan's "does not fit in the pocket").
+    for (const std::string& w : summary->warnings()) {
+      if (absl::StrContains(w, "does not fit")) return w;
+    }
+    if (summary->warnings_size() > 0) return absl::StrJoin(summary->warnings(), "; ");
+  }
+  return any_level ? std::string("no level has a contour") : std::string("no level");
+}
 
 bool ParseGcodeDialect(absl::string_view name, GcodeDialect* dialect) {
   if (name == "grbl") {
@@ -359,6 +420,13 @@ absl::StatusOr<std::string> WriteGcodeJobs(const std::vector<ToolpathJobView>& j
     }
     level_count += levels[j].size();
   }
+  // Each job's reason for having nothing to cut (nullopt: it cuts).
+  std::vector<std::optional<std::string>> empty(jobs.size());
+  bool any_cut = false;
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    empty[j] = NothingToCutReason(*jobs[j].responses);
+    any_cut = any_cut || !empty[j].has_value();
+  }
   int passes = 1;
   if (options.step_down > 0.0 && options.step_down < options.depth) {
     passes = static_cast<int>(std::ceil(options.depth / options.step_down - 1e-9));
@@ -386,15 +454,28 @@ absl::StatusOr<std::string> WriteGcodeJobs(const std::vector<ToolpathJobView>& j
     w.Line(Comment(absl::StrFormat("machining plan: %d passes, %d stay-down links, %d retracts",
                                    pass_count, stay_down, retracts)));
   }
+  for (const std::string& note : options.notes) {
+    for (const std::string& line : CommentLines(note)) w.Line(line);
+  }
   w.Line(options.unit == LengthUnit::kInch ? "G20" : "G21");
   w.Line(linuxcnc ? "G90 G17 G94 G40 G49 G91.1" : "G90 G17 G94");
   if (linuxcnc) w.Line(absl::StrCat("G64 P", w.Number(options.arc_tolerance)));
   w.RapidZ(options.safe_z);
-  if (options.spindle_rpm > 0.0) w.Line(absl::StrCat("M3 S", w.Number(options.spindle_rpm)));
+  // No spindle for a program that cuts nothing.
+  const bool spindle = options.spindle_rpm > 0.0 && any_cut;
+  if (spindle) w.Line(absl::StrCat("M3 S", w.Number(options.spindle_rpm)));
   for (size_t j = 0; j < jobs.size(); ++j) {
     if (jobs.size() > 1) {
       w.Line(Comment(
           absl::StrFormat("pocket %d of %d: %s", j + 1, jobs.size(), label_of(*jobs[j].request))));
+    }
+    if (empty[j]) {
+      // Said where the pocket's moves would be, so that a reader of the
+      // program sees that the pocket was left uncut on purpose.
+      for (const std::string& line : CommentLines(absl::StrCat("nothing to cut: ", *empty[j]))) {
+        w.Line(line);
+      }
+      continue;
     }
     for (int pass = 1; pass <= passes; ++pass) {
       const double z = options.depth * pass / passes;
@@ -417,7 +498,7 @@ absl::StatusOr<std::string> WriteGcodeJobs(const std::vector<ToolpathJobView>& j
       }
     }
   }
-  if (options.spindle_rpm > 0.0) w.Line("M5");
+  if (spindle) w.Line("M5");
   w.Line("M2");
   if (linuxcnc) w.Line("%");
   return std::move(w.out());

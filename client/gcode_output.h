@@ -12,6 +12,10 @@
 //            G0 Z<safe>, G0 X Y (the contour's start), G1 Z<pass depth>
 //            F<plunge>, the contour at F<feed> back to its start, G0 Z<safe>.
 //   footer   M5 when the spindle was started, M2.
+// A job with nothing to cut (NothingToCutReason) gets, where its moves would
+// be, the comment "(nothing to cut: <reason>)" (wrapped over several comment
+// lines when long) and no moves; when no job has anything to cut the spindle
+// is not started, and the program (header, comments, M2) is still valid.
 // A job whose stream has passes (a machining plan, GenerateToolpathRequest.
 // machining) is written from its passes instead of its levels, per step-down
 // layer the whole plan in cut order:
@@ -34,6 +38,7 @@
 #ifndef POCKETING_CLIENT_GCODE_OUTPUT_H_
 #define POCKETING_CLIENT_GCODE_OUTPUT_H_
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -76,7 +81,20 @@ struct GcodeOptions {
   // arc_tolerance is the chord error of flattened arcs and curves, and
   // LinuxCNC's G64 P value; > 0.
   double arc_tolerance = 0.01;
+  // notes are written as comments after the header, one or more comment
+  // lines each (the CLI names the pockets whose job failed, so that a
+  // program missing a pocket says so).
+  std::vector<std::string> notes;
 };
+
+// NothingToCutReason returns why a job's stream (its responses in order)
+// gives nothing to cut: no level has a contour with a point or segment and
+// no machining pass has a point. The reason is taken from the JobSummary's
+// warnings (the one saying the tool does not fit, else all of them joined
+// by "; "), else "no level" or "no contour" from the stream itself.
+// nullopt when there is something to cut.
+std::optional<std::string> NothingToCutReason(
+    const std::vector<v1::GenerateToolpathResponse>& responses);
 
 // WriteGcode returns the program for the levels in `responses` (a job's
 // stream; responses other than levels are ignored). `request` supplies the

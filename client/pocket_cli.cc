@@ -9,16 +9,21 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <optional>
+#include <set>
 #include <utility>
 
 #include "absl/status/status.h"
 #include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "absl/strings/strip.h"
 #include "client/dxf_input.h"
 #include "client/embedded_runner.h"
+#include "client/internal/curves.h"
 #include "client/json_input.h"
 #include "client/jsonl_output.h"
 #include "client/pocketing_client.h"
@@ -301,6 +306,14 @@ std::vector<Flag> Flags() {
         p->layers.emplace_back(v);
         return absl::OkStatus();
       });
+  add("strict", nullptr, kGen, "drawing",
+      "DXF and SVG: refuse the drawing (exit 2, naming the place) when a piece cannot be used "
+      "(an open stroke, a branch, a degenerate curve) instead of skipping it with a warning. "
+      "JSON: no effect",
+      [](absl::string_view, PocketInvocation* p) {
+        p->strict = true;
+        return absl::OkStatus();
+      });
   add("unit", "mm|in", kGen, "drawing",
       "JSON: the unit of the request's lengths (G21 or G20, the legend). Default mm",
       [](absl::string_view v, PocketInvocation* p) {
@@ -494,12 +507,49 @@ InputKind KindOf(const std::string& path) {
 // LoadedInput is the input as jobs.
 struct LoadedInput {
   std::vector<v1::GenerateToolpathRequest> requests;
+  // segment_sources[k]: ImportedDrawing::segment_sources of requests[k]'s
+  // pocket (empty for JSON, which names no places beyond its field paths).
+  std::vector<std::vector<std::vector<std::string>>> segment_sources;
   LengthUnit unit = LengthUnit::kMillimetre;
   std::vector<std::string> warnings;
   // title names the drawing (the labels without their "#k"), for a picture
   // of several pockets.
   std::string title;
 };
+
+// CheckDrawingFlags returns the error for drawing flags that cannot work:
+// a drawing gives no tool, and its curves are joined within the tolerance.
+absl::Status CheckDrawingFlags(const PocketInvocation& p, absl::string_view what) {
+  if (!p.tool_radius || !p.stepover) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(p.input,
+                     ": a drawing gives no tool: --tool-radius and --stepover are "
+                     "required for ",
+                     what, " inputs"));
+  }
+  const double tolerance = p.tolerance.value_or(kDefaultTolerance);
+  if (!(tolerance > 0.0)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--tolerance=", tolerance,
+                     ": a drawing's curves are joined within the tolerance, which must be > 0"));
+  }
+  return absl::OkStatus();
+}
+
+// DrawingInput returns the jobs of a drawing read with `p`'s flags.
+LoadedInput DrawingInput(const PocketInvocation& p, const ImportedDrawing& drawing) {
+  LoadedInput loaded;
+  v1::GenerateToolpathRequest settings;
+  settings.set_label(std::filesystem::path(p.input).stem().string());
+  ApplyJobFlags(p, &settings);
+  loaded.requests = RequestsForDrawing(drawing, settings, p.tolerance.value_or(kDefaultTolerance));
+  loaded.segment_sources = drawing.segment_sources;
+  loaded.segment_sources.resize(loaded.requests.size());
+  loaded.title = settings.label();
+  loaded.unit = drawing.unit;
+  loaded.warnings = drawing.warnings;
+  return loaded;
+}
 
 absl::StatusOr<LoadedInput> LoadInput(const PocketInvocation& p) {
   LoadedInput loaded;
@@ -513,35 +563,23 @@ absl::StatusOr<LoadedInput> LoadInput(const PocketInvocation& p) {
     if (!request.ok()) return request.status();
     ApplyJobFlags(p, &*request);
     loaded.requests.push_back(std::move(*request));
+    loaded.segment_sources.emplace_back();
     loaded.unit = p.json_unit;
     return loaded;
   }
-  if (!p.tool_radius || !p.stepover) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        p.input, ": a drawing gives no tool: --tool-radius and --stepover are required for ",
-        kind == InputKind::kDxf ? ".dxf" : ".svg", " inputs"));
+  if (absl::Status s = CheckDrawingFlags(p, kind == InputKind::kDxf ? ".dxf" : ".svg"); !s.ok()) {
+    return s;
   }
   DrawingOptions drawing_options;
   drawing_options.tolerance = p.tolerance.value_or(kDefaultTolerance);
-  if (!(drawing_options.tolerance > 0.0)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("--tolerance=", drawing_options.tolerance,
-                     ": a drawing's curves are joined within the tolerance, which must be > 0"));
-  }
   drawing_options.keep_inches = p.keep_inches;
   drawing_options.layers = p.layers;
+  drawing_options.strict = p.strict;
   absl::StatusOr<ImportedDrawing> drawing = kind == InputKind::kDxf
                                                 ? ReadDxfFile(p.input, drawing_options)
                                                 : ReadSvgFile(p.input, drawing_options);
   if (!drawing.ok()) return drawing.status();
-  v1::GenerateToolpathRequest settings;
-  settings.set_label(std::filesystem::path(p.input).stem().string());
-  ApplyJobFlags(p, &settings);
-  loaded.requests = RequestsForDrawing(*drawing, settings, drawing_options.tolerance);
-  loaded.title = settings.label();
-  loaded.unit = drawing->unit;
-  loaded.warnings = drawing->warnings;
-  return loaded;
+  return DrawingInput(p, *drawing);
 }
 
 // JobRecord is one job as it ran.
@@ -628,14 +666,11 @@ std::string JobName(const JobRecord& job, size_t k, size_t count) {
   return absl::StrFormat("pocket %d of %d (%s)", k + 1, count, job.request.label());
 }
 
-int RunGenerate(const PocketInvocation& p, std::ostream& out, std::ostream& err,
-                bool err_is_terminal) {
-  absl::StatusOr<LoadedInput> input = LoadInput(p);
-  if (!input.ok()) {
-    err << "pocket: " << input.status().message() << "\n";
-    return kPocketExitUsage;
-  }
-  for (const std::string& w : input->warnings) err << "pocket: warning: " << w << "\n";
+// RunJobs runs every job of `input` and writes the outputs: see
+// pocket_cli.h for what happens when a job fails or has nothing to cut.
+int RunJobs(const PocketInvocation& p, LoadedInput input, std::ostream& out, std::ostream& err,
+            bool err_is_terminal) {
+  for (const std::string& w : input.warnings) err << "pocket: warning: " << w << "\n";
 
   // The JSON lines go to a file, to standard output, or nowhere.
   std::unique_ptr<std::ofstream> jsonl_file;
@@ -663,12 +698,18 @@ int RunGenerate(const PocketInvocation& p, std::ostream& out, std::ostream& err,
     runner = PocketingClient::Connect(p.server, ClientOptionsFor(p));
   }
 
-  std::vector<JobRecord> jobs(input->requests.size());
+  // Every job runs even when an earlier one failed: the pockets of a drawing
+  // are independent, and a user fixing one refused pocket still wants the
+  // others' toolpaths (and every refusal at once, not one per run).
+  std::vector<JobRecord> jobs(input.requests.size());
+  // empty[k]: why job k, which succeeded, has nothing to cut.
+  std::vector<std::optional<std::string>> empty(jobs.size());
+  std::vector<std::string> failed_names;
   Progress progress(&err, err_is_terminal, jobs.size());
   absl::Status write_status;
   for (size_t k = 0; k < jobs.size(); ++k) {
     JobRecord& job = jobs[k];
-    job.request = std::move(input->requests[k]);
+    job.request = std::move(input.requests[k]);
     progress.StartJob(k);
     const Clock::time_point start = Clock::now();
     job.status = runner->Generate(job.request, [&](const v1::GenerateToolpathResponse& event) {
@@ -679,16 +720,37 @@ int RunGenerate(const PocketInvocation& p, std::ostream& out, std::ostream& err,
     });
     job.seconds = std::chrono::duration<double>(Clock::now() - start).count();
     progress.EndJob();
+    // A write error stops everything: the outputs could not hold the rest.
     if (!write_status.ok()) {
       err << "pocket: " << write_status.message() << "\n";
       return kPocketExitFailed;
     }
+    const std::string name = JobName(job, k, jobs.size());
     if (!job.status.ok()) {
-      err << "pocket: " << JobName(job, k, jobs.size()) << " failed"
-          << (p.server.empty() ? "" : absl::StrCat(" on ", p.server)) << ": "
-          << job.status.ToString() << "\n";
-      return kPocketExitFailed;
+      const ClientStatus located =
+          LocateStatus(job.status, job.request.pocket(), input.segment_sources[k], input.unit);
+      err << "pocket: " << name << " failed"
+          << (p.server.empty() ? "" : absl::StrCat(" on ", p.server)) << ": " << located.ToString()
+          << "\n";
+      failed_names.push_back(name);
+      // An unreachable server (after the retries) would refuse every later
+      // job the same way, each after its own retries: those are not run.
+      if (job.status.code == grpc::StatusCode::UNAVAILABLE && job.events.empty() &&
+          !p.server.empty() && k + 1 < jobs.size()) {
+        for (size_t rest = k + 1; rest < jobs.size(); ++rest) {
+          jobs[rest].request = std::move(input.requests[rest]);
+          jobs[rest].status = MakeClientStatus(grpc::StatusCode::UNAVAILABLE,
+                                               "not run: the server was unavailable");
+          failed_names.push_back(JobName(jobs[rest], rest, jobs.size()));
+        }
+        err << "pocket: " << p.server << " is unavailable: the other " << jobs.size() - k - 1
+            << " pockets were not run\n";
+        break;
+      }
+      continue;
     }
+    empty[k] = NothingToCutReason(job.events);
+    if (empty[k]) err << "pocket: warning: " << name << ": nothing to cut: " << *empty[k] << "\n";
   }
   if (jsonl_file) {
     jsonl_file->close();
@@ -698,33 +760,53 @@ int RunGenerate(const PocketInvocation& p, std::ostream& out, std::ostream& err,
     }
   }
 
+  // The picture and the program hold the pockets whose job succeeded.
   std::vector<ToolpathJobView> views;
-  for (const JobRecord& job : jobs) views.push_back({&job.request, &job.events});
-  if (!p.svg.empty()) {
+  for (const JobRecord& job : jobs) {
+    if (job.status.ok()) views.push_back({&job.request, &job.events});
+  }
+  std::vector<std::string> written;
+  if (!p.output_jsonl.empty() && !jsonl_to_stdout) written.push_back(p.output_jsonl);
+  if (!views.empty() && !p.svg.empty()) {
     SvgPictureOptions options;
     options.drawing_size_px = p.svg_size_px;
-    options.unit = input->unit;
-    if (views.size() > 1) options.title = input->title;
+    options.unit = input.unit;
+    if (jobs.size() > 1) options.title = input.title;
+    if (!failed_names.empty()) {
+      absl::StrAppend(&options.title, " (", failed_names.size(), " of ", jobs.size(),
+                      " pockets failed, not shown)");
+    }
     absl::StatusOr<std::string> svg = RenderToolpathsSvg(views, options);
     absl::Status s = svg.ok() ? WriteFile(p.svg, *svg) : svg.status();
     if (!s.ok()) {
       err << "pocket: picture: " << s.message() << "\n";
       return kPocketExitFailed;
     }
+    written.push_back(p.svg);
   }
-  if (!p.gcode.empty()) {
+  if (!views.empty() && !p.gcode.empty()) {
     GcodeOptions options = p.gcode_options;
-    options.unit = input->unit;
+    options.unit = input.unit;
+    // A program that misses a pocket says so: the machinist reads it.
+    for (const std::string& name : failed_names) {
+      options.notes.push_back(absl::StrCat(name, " failed: not in this program"));
+    }
     absl::StatusOr<std::string> program = WriteGcodeJobs(views, options);
     absl::Status s = program.ok() ? WriteFile(p.gcode, *program) : program.status();
     if (!s.ok()) {
       err << "pocket: G-code: " << s.message() << "\n";
       return kPocketExitFailed;
     }
+    written.push_back(p.gcode);
   }
   if (!jsonl_to_stdout) {
     for (size_t k = 0; k < jobs.size(); ++k) {
       const JobRecord& job = jobs[k];
+      if (!job.status.ok()) {
+        out << JobName(job, k, jobs.size()) << ": failed (" << StatusCodeName(job.status.code)
+            << ")\n";
+        continue;
+      }
       int contours = 0, levels = 0;
       const v1::JobAccepted* accepted = nullptr;
       for (const v1::GenerateToolpathResponse& e : job.events) {
@@ -749,16 +831,40 @@ int RunGenerate(const PocketInvocation& p, std::ostream& out, std::ostream& err,
             m.roughing_passes() + m.residual_passes() + m.finish_passes(), m.stay_down_links(),
             m.retracts(), m.coverage().residual_area(), m.coverage().regions_size());
       }
+      if (empty[k]) out << ", nothing to cut";
       out << absl::StrFormat(" in %.3f s%s\n", job.seconds,
                              p.server.empty() ? " (embedded)" : absl::StrCat(" on ", p.server));
     }
-    std::vector<std::string> written;
-    for (const std::string* path : {&p.output_jsonl, &p.svg, &p.gcode}) {
-      if (!path->empty()) written.push_back(*path);
+    out << "wrote " << (written.empty() ? std::string("nothing") : absl::StrJoin(written, ", "))
+        << "\n";
+  }
+  if (!failed_names.empty()) {
+    if (jobs.size() > 1) {
+      err << "pocket: " << failed_names.size() << " of " << jobs.size()
+          << " pockets failed: " << absl::StrJoin(failed_names, ", ");
+      if (!views.empty()) err << "; the other " << views.size() << " were written";
+      err << "\n";
     }
-    out << "wrote " << absl::StrJoin(written, ", ") << "\n";
+    return kPocketExitFailed;
+  }
+  // Nothing cut at all is not a success a script should take for one.
+  size_t cut = 0;
+  for (const std::optional<std::string>& e : empty) cut += e.has_value() ? 0 : 1;
+  if (cut == 0 && !jobs.empty()) {
+    err << "pocket: no pocket has anything to cut (exit status 3)\n";
+    return kPocketExitNothingToCut;
   }
   return kPocketExitOk;
+}
+
+int RunGenerate(const PocketInvocation& p, std::ostream& out, std::ostream& err,
+                bool err_is_terminal) {
+  absl::StatusOr<LoadedInput> input = LoadInput(p);
+  if (!input.ok()) {
+    err << "pocket: " << input.status().message() << "\n";
+    return kPocketExitUsage;
+  }
+  return RunJobs(p, *std::move(input), out, err, err_is_terminal);
 }
 
 int RunInfo(const PocketInvocation& p, std::ostream& out, std::ostream& err) {
@@ -912,9 +1018,21 @@ std::string PocketUsage() {
       "info: prints the server's version, schemes and limits.\n"
       "health: prints the grpc.health.v1 status; exit 0 only when SERVING (a container's "
       "probe).\n\n"
-      "Exit status: 0 success; 1 a job or call failed (the status code and every field "
-      "violation are printed) or health is not SERVING; 2 a usage error or an unreadable "
-      "input.\n";
+      "Several pockets: every job runs even when one fails; the JSON lines hold the events "
+      "each job sent, the picture and the program the pockets whose job succeeded (the "
+      "program names the failed ones in a comment); each failed pocket is named on stderr "
+      "with its reason (a field violation in a pocket also with the place in the drawing it "
+      "was read from, when known, and its start point). A write error stops at once; so "
+      "does a --server that stays UNAVAILABLE (the pockets not run are named).\n"
+      "Nothing to cut: a job that succeeds without any toolpath (the tool fits nowhere) gets "
+      "'pocket: warning: <pocket>: nothing to cut: <reason>' on stderr and a '(nothing to "
+      "cut: <reason>)' comment in the program where its moves would be.\n\n"
+      "Exit status: 0 success (also when some pockets have nothing to cut, as long as one "
+      "is cut); 1 a job or call failed (the status code and every field violation are "
+      "printed; the other pockets are still written) or health is not SERVING; 2 a usage "
+      "error or an unreadable input (with --strict also a drawing with a stray piece); 3 "
+      "every job succeeded but no pocket has anything to cut (the outputs are still "
+      "written).\n";
   const std::vector<std::pair<const char*, const char*>> sections = {
       {"files", "Files and server"},
       {"job",
@@ -960,6 +1078,144 @@ void ApplyJobFlags(const PocketInvocation& p, v1::GenerateToolpathRequest* reque
     request->mutable_machining()->set_entry_depth(
         g.step_down > 0.0 && g.step_down < g.depth ? g.step_down : g.depth);
   }
+}
+
+namespace {
+
+// A character of a field path ("pocket.islands[0].segments[3].arc.radius").
+bool IsPathChar(char c) {
+  return absl::ascii_isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == '[' ||
+         c == ']';
+}
+
+// ConsumeIndex removes "[<n>]" from the front of `s` and sets `index`; false
+// (s unchanged) when `s` does not start with one.
+bool ConsumeIndex(absl::string_view* s, size_t* index) {
+  absl::string_view rest = *s;
+  if (!absl::ConsumePrefix(&rest, "[")) return false;
+  const size_t close = rest.find(']');
+  // At most 9 digits: an index beyond any pocket, never an overflow.
+  if (close == absl::string_view::npos || close == 0 || close > 9) return false;
+  uint32_t value = 0;
+  if (!absl::SimpleAtoi(rest.substr(0, close), &value)) return false;
+  for (char c : rest.substr(0, close)) {
+    if (!absl::ascii_isdigit(static_cast<unsigned char>(c))) return false;
+  }
+  *index = value;
+  rest.remove_prefix(close + 1);
+  *s = rest;
+  return true;
+}
+
+// PocketPath is a field path's place in a pocket: loop 0 the boundary, 1 + i
+// island i; segment nullopt: the loop as a whole.
+struct PocketPath {
+  size_t loop = 0;
+  std::optional<size_t> segment;
+};
+
+std::optional<PocketPath> ParsePocketPath(absl::string_view field) {
+  PocketPath path;
+  if (absl::ConsumePrefix(&field, "pocket.boundary")) {
+    path.loop = 0;
+  } else if (absl::ConsumePrefix(&field, "pocket.islands")) {
+    size_t island = 0;
+    if (!ConsumeIndex(&field, &island)) return std::nullopt;
+    path.loop = 1 + island;
+  } else {
+    return std::nullopt;
+  }
+  if (field.empty()) return path;
+  if (field.front() != '.') return std::nullopt;  // "pocket.boundaryX": not a loop
+  size_t segment = 0;
+  if (absl::ConsumePrefix(&field, ".segments") && ConsumeIndex(&field, &segment)) {
+    path.segment = segment;
+  }
+  return path;
+}
+
+// AnnotatePaths returns `text` with " (<place>)" after every pocket field
+// path whose place is known.
+std::string AnnotatePaths(absl::string_view text, const v1::Pocket& pocket,
+                          const std::vector<std::vector<std::string>>& sources, LengthUnit unit) {
+  std::string out;
+  size_t done = 0;
+  for (size_t at = text.find("pocket."); at != absl::string_view::npos;
+       at = text.find("pocket.", done)) {
+    size_t end = at;
+    while (end < text.size() && IsPathChar(text[end])) ++end;
+    // A sentence's full stop is not part of the path.
+    while (end > at && text[end - 1] == '.') --end;
+    absl::StrAppend(&out, text.substr(done, end - done));
+    done = end;
+    if (at > 0 && IsPathChar(text[at - 1])) continue;  // "xpocket.": another name
+    const std::string place = PocketFieldPlace(text.substr(at, end - at), pocket, sources, unit);
+    if (!place.empty()) absl::StrAppend(&out, " (", place, ")");
+  }
+  absl::StrAppend(&out, text.substr(done));
+  return out;
+}
+
+}  // namespace
+
+std::string PocketFieldPlace(absl::string_view field, const v1::Pocket& pocket,
+                             const std::vector<std::vector<std::string>>& sources,
+                             LengthUnit unit) {
+  const std::optional<PocketPath> path = ParsePocketPath(field);
+  if (!path || path->loop >= sources.size()) return "";
+  const std::vector<std::string>& names = sources[path->loop];
+  const v1::Loop* loop = nullptr;
+  if (path->loop == 0) {
+    loop = &pocket.boundary();
+  } else if (path->loop - 1 < static_cast<size_t>(pocket.islands_size())) {
+    loop = &pocket.islands(static_cast<int>(path->loop - 1));
+  }
+  if (path->segment) {
+    const size_t s = *path->segment;
+    if (s >= names.size() || names[s].empty()) return "";
+    std::string place = names[s];
+    if (loop != nullptr && s < static_cast<size_t>(loop->segments_size()) &&
+        loop->segments(static_cast<int>(s)).curve_case() != v1::Segment::CURVE_NOT_SET) {
+      const Vec2 start = internal::StartPoint(loop->segments(static_cast<int>(s)));
+      if (std::isfinite(start.x) && std::isfinite(start.y)) {
+        absl::StrAppendFormat(&place, ", from (%.6g, %.6g) %s", start.x, start.y,
+                              LengthUnitName(unit));
+      }
+    }
+    return place;
+  }
+  // The loop as a whole: the places it was made from, each once.
+  constexpr size_t kMaxNamed = 3;
+  std::vector<absl::string_view> named;
+  std::set<absl::string_view> seen;
+  for (const std::string& name : names) {
+    if (name.empty() || !seen.insert(name).second) continue;
+    if (named.size() < kMaxNamed) named.push_back(name);
+  }
+  std::string place = absl::StrJoin(named, "; ");
+  if (seen.size() > named.size()) {
+    absl::StrAppend(&place, " and ", seen.size() - named.size(), " more");
+  }
+  return place;
+}
+
+ClientStatus LocateStatus(const ClientStatus& status, const v1::Pocket& pocket,
+                          const std::vector<std::vector<std::string>>& sources, LengthUnit unit) {
+  ClientStatus located = status;
+  located.message = AnnotatePaths(status.message, pocket, sources, unit);
+  for (RequestFieldViolation& v : located.field_violations) {
+    v.field = AnnotatePaths(v.field, pocket, sources, unit);
+  }
+  return located;
+}
+
+int RunGenerateDrawing(const PocketInvocation& invocation, const ImportedDrawing& drawing,
+                       std::ostream& out, std::ostream& err, bool err_is_terminal) {
+  if (absl::Status s = CheckDrawingFlags(invocation, "drawing"); !s.ok()) {
+    err << "pocket: " << s.message() << "\n";
+    return kPocketExitUsage;
+  }
+  return RunJobs(invocation, DrawingInput(invocation, drawing), out, err, err_is_terminal);
 }
 
 int RunPocket(const PocketInvocation& invocation, std::ostream& out, std::ostream& err,

@@ -16,9 +16,28 @@
 // every pocket (client/svg_output.h RenderToolpathsSvg, client/gcode_output.h
 // WriteGcodeJobs).
 //
-// Exit status: 0 success (health: SERVING); 1 a job or a call failed (the
-// status code and every field violation are printed; health: not SERVING or
-// no answer); 2 a usage error or an input file that cannot be read.
+// Several pockets: every job runs even when one fails; the picture and the
+// program are written for the pockets whose job succeeded (the program names
+// the failed ones in a comment), each failed pocket is named on stderr with
+// its reason, and the exit status is then 1. A write error stops at once;
+// so does a server that stays UNAVAILABLE (the pockets not run are named).
+// A job that succeeds with nothing to cut (the tool fits nowhere) gets
+// "pocket: warning: <pocket>: nothing to cut: <reason>" on stderr and a
+// "(nothing to cut: <reason>)" comment in the program where its moves would
+// be.
+//
+// A field violation that names a place in a pocket ("pocket.islands[0].
+// segments[3]...", "pocket.boundary") is printed with the place in the
+// drawing it was read from when the reader knows it
+// (ImportedDrawing::segment_sources) and the segment's start point.
+//
+// Exit status: 0 success (health: SERVING), also when some pockets have
+// nothing to cut as long as one is cut; 1 a job or a call failed (the status
+// code and every field violation are printed; health: not SERVING or no
+// answer), after writing the rest; 2 a usage error or an input file that
+// cannot be read (or, with --strict, a drawing with a stray piece); 3 every
+// job succeeded but no pocket has anything to cut (the outputs are still
+// written).
 
 #ifndef POCKETING_CLIENT_POCKET_CLI_H_
 #define POCKETING_CLIENT_POCKET_CLI_H_
@@ -30,17 +49,20 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "client/client_status.h"
 #include "client/drawing.h"
 #include "client/gcode_output.h"
 #include "pocketing/v1/pocketing.pb.h"
 
 namespace pocketing::client {
 
-// kPocketExitOk, kPocketExitFailed and kPocketExitUsage are the exit
-// statuses above.
+// kPocketExitOk, kPocketExitFailed, kPocketExitUsage and
+// kPocketExitNothingToCut are the exit statuses above.
 inline constexpr int kPocketExitOk = 0;
 inline constexpr int kPocketExitFailed = 1;
 inline constexpr int kPocketExitUsage = 2;
+inline constexpr int kPocketExitNothingToCut = 3;
 
 // PocketCommand is what `pocket` was asked to do.
 enum class PocketCommand { kHelp, kGenerate, kInfo, kHealth };
@@ -74,6 +96,8 @@ struct PocketInvocation {
   // generate: drawings.
   bool keep_inches = false;
   std::vector<std::string> layers;
+  // strict: DrawingOptions::strict (a stray piece refuses the drawing).
+  bool strict = false;
   // json_unit is the unit a JSON request's lengths are in (JSON says none).
   LengthUnit json_unit = LengthUnit::kMillimetre;
 
@@ -112,6 +136,31 @@ std::string PocketUsage();
 // entry depth is set to the G-code's layer depth (--step-down when it splits
 // --depth, else --depth), so the ramps the plan checks are the ones written.
 void ApplyJobFlags(const PocketInvocation& invocation, v1::GenerateToolpathRequest* request);
+
+// RunGenerateDrawing runs `pocket generate` on a drawing already read, as
+// RunPocket does after reading a .dxf or .svg --input (whose stem names the
+// jobs unless --label is given): one job per pocket, the outputs and the
+// exit status of `pocket generate`. --tool-radius and --stepover are
+// required (kPocketExitUsage otherwise).
+int RunGenerateDrawing(const PocketInvocation& invocation, const ImportedDrawing& drawing,
+                       std::ostream& out, std::ostream& err, bool err_is_terminal);
+
+// PocketFieldPlace returns where the request field `field` of a job for
+// `pocket` is in the drawing: for "pocket.boundary.segments[s]..." or
+// "pocket.islands[i].segments[s]..." the segment's source
+// (`sources[loop][s]`, loop 0 the boundary, 1 + i island i) and its start
+// point ("ARC (handle 4B, layer 0) at line 210, from (10, 4) mm"); for
+// "pocket.boundary" or "pocket.islands[i]" (the loop as a whole) the loop's
+// distinct sources. Empty when the field is not in a pocket's loop, is out of
+// range, or its source is unknown (empty).
+std::string PocketFieldPlace(absl::string_view field, const v1::Pocket& pocket,
+                             const std::vector<std::vector<std::string>>& sources, LengthUnit unit);
+
+// LocateStatus returns `status` with " (<place>)" after every pocket field
+// path in its message and its field violations whose PocketFieldPlace is
+// known; unchanged otherwise.
+ClientStatus LocateStatus(const ClientStatus& status, const v1::Pocket& pocket,
+                          const std::vector<std::vector<std::string>>& sources, LengthUnit unit);
 
 // RunPocket carries out a parsed command and returns the exit status.
 // Results go to `out` (JSON lines when no output file is named, info, health

@@ -12,8 +12,11 @@
 #include <memory>
 #include <numbers>
 #include <optional>
+#include <string>
 #include <svgpp/parser/grammar/path_data.hpp>
 #include <svgpp/parser/grammar/transform.hpp>
+#include <tuple>
+#include <vector>
 
 #include "absl/status/status.h"
 #include "absl/strings/ascii.h"
@@ -22,7 +25,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
-#include "absl/strings/str_replace.h"
+#include "absl/strings/str_split.h"
 #include "client/internal/curves.h"
 #include "client/internal/loop_assembly.h"
 #include "client/json_input.h"
@@ -34,11 +37,13 @@ namespace qi = boost::spirit::qi;
 using internal::Affine;
 using internal::EllipticalArc;
 using internal::Piece;
+using internal::SvgPieces;
 
 constexpr double kPi = std::numbers::pi;
 constexpr double kMmPerPx = 25.4 / 96.0;
 constexpr double kPxPerMm = 96.0 / 25.4;
 constexpr const char* kSvgNamespace = "http://www.w3.org/2000/svg";
+constexpr const char* kXlinkNamespace = "http://www.w3.org/1999/xlink";
 
 // UserCurve is one curve of a subpath in the element's user coordinates.
 struct UserCurve {
@@ -353,6 +358,18 @@ std::optional<std::string> Attr(const xmlNode* node, const char* name) {
   return s;
 }
 
+// Href returns a <use>'s reference: SVG 2's `href` wins over SVG 1.1's
+// `xlink:href` (in the XLink namespace, however the prefix is spelled).
+std::optional<std::string> Href(const xmlNode* node) {
+  if (std::optional<std::string> plain = Attr(node, "href")) return plain;
+  xmlChar* v = xmlGetNsProp(node, reinterpret_cast<const xmlChar*>("href"),
+                            reinterpret_cast<const xmlChar*>(kXlinkNamespace));
+  if (!v) return std::nullopt;
+  std::string s(reinterpret_cast<const char*>(v));
+  xmlFree(v);
+  return s;
+}
+
 absl::string_view Name(const xmlNode* node) { return reinterpret_cast<const char*>(node->name); }
 
 bool IsSvgElement(const xmlNode* node) {
@@ -361,19 +378,166 @@ bool IsSvgElement(const xmlNode* node) {
          absl::string_view(reinterpret_cast<const char*>(node->ns->href)) == kSvgNamespace;
 }
 
+// StyleProperty returns the last declaration of `property` in the element's
+// `style` attribute (CSS: the last one wins), without "!important".
+std::optional<std::string> StyleProperty(const xmlNode* node, absl::string_view property) {
+  const std::optional<std::string> style = Attr(node, "style");
+  if (!style) return std::nullopt;
+  std::optional<std::string> found;
+  for (absl::string_view declaration : absl::StrSplit(*style, ';')) {
+    const size_t colon = declaration.find(':');
+    if (colon == absl::string_view::npos) continue;
+    if (!absl::EqualsIgnoreCase(absl::StripAsciiWhitespace(declaration.substr(0, colon)),
+                                property)) {
+      continue;
+    }
+    absl::string_view value = absl::StripAsciiWhitespace(declaration.substr(colon + 1));
+    if (absl::EndsWithIgnoreCase(value, "!important")) {
+      value = absl::StripAsciiWhitespace(value.substr(0, value.size() - 10));
+    }
+    found = absl::AsciiStrToLower(value);
+  }
+  return found;
+}
+
+// Property returns a presentation property: the `style` declaration wins
+// over the attribute of the same name (CSS specificity; no <style> sheets).
+std::optional<std::string> Property(const xmlNode* node, const char* name) {
+  if (std::optional<std::string> s = StyleProperty(node, name)) return s;
+  if (std::optional<std::string> a = Attr(node, name)) {
+    return absl::AsciiStrToLower(absl::StripAsciiWhitespace(*a));
+  }
+  return std::nullopt;
+}
+
+// Mm formats a point of the result (millimetres) for messages.
+std::string Mm(Vec2 p) { return absl::StrFormat("(%.6g, %.6g) mm", p.x, p.y); }
+
+Affine Translation(double x, double y) { return Affine{1.0, 0.0, 0.0, 1.0, x, y}; }
+
+// AspectRatio is a parsed preserveAspectRatio: align factors (0 min, 0.5
+// mid, 1 max) per axis, or none; meet or slice.
+struct AspectRatio {
+  bool none = false;
+  double ax = 0.5, ay = 0.5;
+  bool slice = false;
+};
+
+// ParseAspectRatio reads "[defer] <align> [meet|slice]" (case-insensitive);
+// nullopt when malformed.
+std::optional<AspectRatio> ParseAspectRatio(absl::string_view text) {
+  std::vector<std::string> tokens =
+      absl::StrSplit(absl::AsciiStrToLower(text), absl::ByAnyChar(" \t\r\n"), absl::SkipEmpty());
+  AspectRatio r;
+  size_t i = 0;
+  if (i < tokens.size() && tokens[i] == "defer") ++i;  // only for <image>
+  if (i == tokens.size()) return tokens.empty() ? std::optional<AspectRatio>(r) : std::nullopt;
+  const std::string& align = tokens[i++];
+  if (align == "none") {
+    r.none = true;
+  } else {
+    if (align.size() != 8 || align[0] != 'x' || align[4] != 'y') return std::nullopt;
+    auto factor = [](absl::string_view s) -> std::optional<double> {
+      if (s == "min") return 0.0;
+      if (s == "mid") return 0.5;
+      if (s == "max") return 1.0;
+      return std::nullopt;
+    };
+    const std::optional<double> ax = factor(absl::string_view(align).substr(1, 3));
+    const std::optional<double> ay = factor(absl::string_view(align).substr(5, 3));
+    if (!ax || !ay) return std::nullopt;
+    r.ax = *ax;
+    r.ay = *ay;
+  }
+  if (i < tokens.size()) {
+    if (tokens[i] == "slice") {
+      r.slice = true;
+    } else if (tokens[i] != "meet") {
+      return std::nullopt;
+    }
+    ++i;
+  }
+  if (i != tokens.size()) return std::nullopt;
+  return r;
+}
+
+// ViewBoxTransform is SVG's viewBox-to-viewport transform: the map from the
+// viewBox (bx, by, bw, bh) to the viewport at (x, y) of size (w, h), both in
+// y-down coordinates (SVG 2, "Equivalent transform of an SVG viewport").
+Affine ViewBoxTransform(const std::vector<double>& box, double x, double y, double w, double h,
+                        const AspectRatio& par) {
+  const double bx = box[0], by = box[1], bw = box[2], bh = box[3];
+  double sx = w / bw, sy = h / bh;
+  double tx = x - bx * sx, ty = y - by * sy;
+  if (!par.none) {
+    sx = sy = par.slice ? std::max(sx, sy) : std::min(sx, sy);
+    tx = x - bx * sx + par.ax * (w - bw * sx);
+    ty = y - by * sy + par.ay * (h - bh * sy);
+  }
+  return Affine{sx, 0.0, 0.0, sy, tx, ty};
+}
+
+// Context is what an element inherits from where it is drawn.
+struct Context {
+  // ctm maps the element's parent's user units to the result's millimetres.
+  Affine ctm;
+  // fill_rule is the inherited `fill-rule` (CSS: inherited; initial nonzero).
+  FillRule fill_rule = FillRule::kNonZero;
+  // viewport is the size (user units) of the nearest viewport, which
+  // percentages refer to; unknown when the root gives neither a viewBox nor a
+  // width and height.
+  std::optional<Vec2> viewport;
+  // clone_suffix names the <use> chain of a clone (innermost first):
+  // ", cloned by <use> at line 30".
+  std::string clone_suffix;
+  // use_depth is the number of <use> elements the element is cloned through.
+  int use_depth = 0;
+};
+
+// Limits that keep a hostile or broken drawing from exhausting memory: <use>
+// chains nest at most kMaxUseDepth deep, and a drawing (with every clone
+// expanded) holds at most kMaxElements drawn elements and kMaxSegments
+// segments.
+constexpr int kMaxUseDepth = 32;
+constexpr size_t kMaxElements = size_t{1} << 17;
+constexpr size_t kMaxSegments = size_t{1} << 22;
+
+// Elements that draw nothing themselves (or that this reader does not draw);
+// <symbol> is drawn only through a <use>.
+constexpr const char* kSilent[] = {
+    "defs",           "symbol",         "clipPath", "mask",  "marker",        "pattern",
+    "linearGradient", "radialGradient", "filter",   "title", "desc",          "metadata",
+    "style",          "script",         "text",     "image", "foreignObject", "view"};
+
+bool IsSilent(absl::string_view name) {
+  for (const char* s : kSilent) {
+    if (name == s) return true;
+  }
+  return false;
+}
+
 // SvgReader walks the element tree and collects pieces in millimetres.
 class SvgReader {
  public:
-  SvgReader(absl::string_view source, const DrawingOptions& options)
-      : source_(source), options_(options) {}
+  SvgReader(absl::string_view text, absl::string_view source, const DrawingOptions& options)
+      : text_(text), source_(source), options_(options) {
+    line_starts_.push_back(0);
+    for (size_t i = 0; i < text.size(); ++i) {
+      if (text[i] == '\n') line_starts_.push_back(i + 1);
+    }
+  }
 
   absl::Status ReadRoot(const xmlNode* root, ImportedDrawing* drawing) {
-    absl::StatusOr<Affine> viewport = RootViewport(root, drawing);
-    if (!viewport.ok()) return viewport.status();
-    return ReadChildren(root, *viewport);
+    IndexIds(root);
+    Context context;
+    absl::Status status = RootViewport(root, drawing, &context);
+    if (!status.ok()) return status;
+    context.fill_rule = FillRuleOf(root, context);
+    return ReadChildren(root, context);
   }
 
   std::vector<Piece>& pieces() { return pieces_; }
+  std::vector<FillRule>& group_rules() { return group_rules_; }
 
   void AppendWarnings(std::vector<std::string>* warnings) const {
     if (!skipped_.empty()) {
@@ -386,14 +550,136 @@ class SvgReader {
   }
 
  private:
-  absl::Status Error(const xmlNode* node, absl::string_view message) const {
-    return absl::InvalidArgumentError(
-        absl::StrCat(source_, ": line ", xmlGetLineNo(node), ": <", Name(node), "> ", message));
+  // Line returns the line where the element's start tag begins. libxml2
+  // gives the line where it ends, which for an Inkscape-style tag (one
+  // attribute a line) is several lines further down. No '<' can occur inside
+  // a tag, so when the end line does not hold "<name", the nearest line above
+  // it that holds a '<' is where the tag begins (it must hold "<name").
+  long Line(const xmlNode* node) const {
+    const long end = xmlGetLineNo(node);
+    if (end < 1 || static_cast<size_t>(end) > line_starts_.size()) return end;
+    if (const auto it = lines_.find(node); it != lines_.end()) return it->second;
+    std::string tag = "<";
+    if (node->ns && node->ns->prefix) {
+      absl::StrAppend(&tag, reinterpret_cast<const char*>(node->ns->prefix), ":");
+    }
+    absl::StrAppend(&tag, Name(node));
+    auto text_of = [this](long line) {
+      const size_t from = line_starts_[line - 1];
+      const size_t to =
+          static_cast<size_t>(line) < line_starts_.size() ? line_starts_[line] : text_.size();
+      return text_.substr(from, to - from);
+    };
+    auto holds_tag = [&tag](absl::string_view line) {
+      for (size_t at = line.find(tag); at != absl::string_view::npos; at = line.find(tag, at + 1)) {
+        const size_t next = at + tag.size();
+        if (next == line.size() || absl::ascii_isspace(static_cast<unsigned char>(line[next])) ||
+            line[next] == '/' || line[next] == '>') {
+          return true;
+        }
+      }
+      return false;
+    };
+    long start = end;
+    if (!holds_tag(text_of(end))) {
+      for (long l = end - 1; l >= 1; --l) {
+        const absl::string_view line = text_of(l);
+        if (line.find('<') == absl::string_view::npos) continue;
+        if (holds_tag(line)) start = l;
+        break;
+      }
+    }
+    lines_.emplace(node, start);
+    return start;
   }
 
-  // RootViewport returns the map from root user units to millimetres with y
-  // up, from width, height, viewBox and preserveAspectRatio.
-  absl::StatusOr<Affine> RootViewport(const xmlNode* root, ImportedDrawing* drawing) {
+  // Describe names an element for messages: `<circle id="hole"> at line 12`.
+  std::string Describe(const xmlNode* node) const {
+    std::string s = absl::StrCat("<", Name(node));
+    if (const std::optional<std::string> id = Attr(node, "id")) {
+      absl::StrAppend(&s, " id=\"", absl::Utf8SafeCHexEscape(*id), "\"");
+    }
+    absl::StrAppend(&s, "> at line ", Line(node));
+    return s;
+  }
+
+  absl::Status Error(const xmlNode* node, absl::string_view message,
+                     const Context* context = nullptr) const {
+    std::string where = absl::StrCat("<", Name(node));
+    if (const std::optional<std::string> id = Attr(node, "id")) {
+      absl::StrAppend(&where, " id=\"", absl::Utf8SafeCHexEscape(*id), "\"");
+    }
+    absl::StrAppend(&where, ">");
+    if (context && !context->clone_suffix.empty()) {
+      absl::StrAppend(&where, " (", absl::string_view(context->clone_suffix).substr(2), ")");
+    }
+    return absl::InvalidArgumentError(
+        absl::StrCat(source_, ": line ", Line(node), ": ", where, " ", message));
+  }
+
+  // Degenerate reports a shape that encloses nothing: skipped with a warning,
+  // or refused when strict. `at` is a point of it in the result (mm).
+  absl::Status Degenerate(const xmlNode* node, const Context& context, Vec2 at,
+                          absl::string_view why) {
+    const std::string what =
+        absl::StrCat(Describe(node), context.clone_suffix, ", at ", Mm(at), ": ", why);
+    if (options_.strict) {
+      return absl::InvalidArgumentError(absl::StrCat(source_, ": ", what, " (refused: strict)"));
+    }
+    notes_.push_back(absl::StrCat("skipped ", what));
+    return absl::OkStatus();
+  }
+
+  // Refuse reports something skipped that changes what is drawn: a warning,
+  // or an error when strict.
+  absl::Status Refuse(const xmlNode* node, const Context& context, absl::string_view why) {
+    const std::string what = absl::StrCat(Describe(node), context.clone_suffix, ": ", why);
+    if (options_.strict) {
+      return absl::InvalidArgumentError(absl::StrCat(source_, ": ", what, " (refused: strict)"));
+    }
+    notes_.push_back(absl::StrCat("skipped ", what));
+    return absl::OkStatus();
+  }
+
+  // IndexIds maps every SVG element's id to the first element that has it
+  // (as getElementById does), walking the tree without recursion.
+  void IndexIds(const xmlNode* root) {
+    std::vector<const xmlNode*> stack = {root};
+    while (!stack.empty()) {
+      const xmlNode* node = stack.back();
+      stack.pop_back();
+      if (IsSvgElement(node)) {
+        if (const std::optional<std::string> id = Attr(node, "id")) {
+          auto [it, inserted] = ids_.emplace(*id, node);
+          if (!inserted) duplicate_ids_.emplace(*id, node);
+        }
+      }
+      // Children pushed in reverse so that they pop in document order (the
+      // first element of a duplicated id wins).
+      std::vector<const xmlNode*> children;
+      for (const xmlNode* c = node->children; c; c = c->next) {
+        if (c->type == XML_ELEMENT_NODE) children.push_back(c);
+      }
+      stack.insert(stack.end(), children.rbegin(), children.rend());
+    }
+  }
+
+  // FillRuleOf returns the element's fill-rule given the inherited one.
+  FillRule FillRuleOf(const xmlNode* node, const Context& context) {
+    const std::optional<std::string> v = Property(node, "fill-rule");
+    if (!v || *v == "inherit" || *v == "unset") return context.fill_rule;
+    if (*v == "nonzero" || *v == "initial") return FillRule::kNonZero;
+    if (*v == "evenodd") return FillRule::kEvenOdd;
+    notes_.push_back(
+        absl::StrCat(Describe(node), context.clone_suffix, ": fill-rule \"",
+                     absl::Utf8SafeCHexEscape(*v), "\" is not nonzero or evenodd; inherited ",
+                     context.fill_rule == FillRule::kNonZero ? "nonzero" : "evenodd", " is used"));
+    return context.fill_rule;
+  }
+
+  // RootViewport sets the map from root user units to millimetres with y up,
+  // from width, height, viewBox and preserveAspectRatio.
+  absl::Status RootViewport(const xmlNode* root, ImportedDrawing* drawing, Context* context) {
     std::optional<double> width_mm, height_mm;
     for (const char* name : {"width", "height"}) {
       const std::optional<std::string> v = Attr(root, name);
@@ -415,7 +701,6 @@ class SvgReader {
                                         "\" (want min-x min-y width height, sizes > 0)"));
       }
     }
-    Affine map;
     if (box) {
       const double bx = (*box)[0], by = (*box)[1], bw = (*box)[2], bh = (*box)[3];
       if (!width_mm && !height_mm) {
@@ -426,119 +711,305 @@ class SvgReader {
       } else if (!height_mm) {
         height_mm = *width_mm * bh / bw;
       }
-      double sx = *width_mm / bw, sy = *height_mm / bh, tx = 0.0, ty = 0.0;
-      const std::string par = absl::AsciiStrToLower(
-          absl::StripAsciiWhitespace(Attr(root, "preserveAspectRatio").value_or("")));
-      if (par != "none") {
-        const bool slice = absl::StrContains(par, "slice");
-        const double s = slice ? std::max(sx, sy) : std::min(sx, sy);
-        auto align = [&par](const char* min, const char* max) {
-          return absl::StrContains(par, min) ? 0.0 : absl::StrContains(par, max) ? 1.0 : 0.5;
-        };
-        tx = align("xmin", "xmax") * (*width_mm - bw * s);
-        ty = align("ymin", "ymax") * (*height_mm - bh * s);
-        sx = sy = s;
-      }
-      // x_mm = (x - bx)·sx + tx; y up: y_cad = height - ((y - by)·sy + ty).
-      map = Affine{sx, 0.0, 0.0, -sy, tx - bx * sx, *height_mm - ty + by * sy};
+      absl::StatusOr<AspectRatio> par = AspectRatioOf(root, *context);
+      if (!par.ok()) return par.status();
+      const Affine view = ViewBoxTransform(*box, 0.0, 0.0, *width_mm, *height_mm, *par);
+      // y up: y_cad = height - y_viewport.
+      context->ctm = internal::Compose(Affine{1.0, 0.0, 0.0, -1.0, 0.0, *height_mm}, view);
+      context->viewport = Vec2{bw, bh};
       drawing->source_unit = absl::StrFormat(
           "viewBox %g %g %g %g on %gmm x %gmm: 1 user unit = %g mm%s", bx, by, bw, bh, *width_mm,
-          *height_mm, sx, sx == sy ? "" : absl::StrFormat(" (x), %g mm (y)", sy));
-      drawing->scale = sx;
+          *height_mm, view.a, view.a == view.d ? "" : absl::StrFormat(" (x), %g mm (y)", view.d));
+      drawing->scale = view.a;
     } else {
-      map = Affine{kMmPerPx, 0.0, 0.0, -kMmPerPx, 0.0, height_mm.value_or(0.0)};
+      context->ctm = Affine{kMmPerPx, 0.0, 0.0, -kMmPerPx, 0.0, height_mm.value_or(0.0)};
+      if (width_mm && height_mm) context->viewport = kPxPerMm * Vec2{*width_mm, *height_mm};
       drawing->source_unit = "no viewBox: 1 user unit = 1 px = 25.4/96 mm";
       drawing->scale = kMmPerPx;
       if (!height_mm) notes_.push_back("no height: y is flipped about y = 0");
     }
     drawing->unit = LengthUnit::kMillimetre;
-    return map;
+    return absl::OkStatus();
   }
 
-  absl::Status ReadChildren(const xmlNode* parent, const Affine& ctm) {
+  // AspectRatioOf reads the element's preserveAspectRatio (default xMidYMid
+  // meet); a malformed one is an error.
+  absl::StatusOr<AspectRatio> AspectRatioOf(const xmlNode* node, const Context& context) const {
+    const std::optional<std::string> v = Attr(node, "preserveAspectRatio");
+    if (!v) return AspectRatio{};
+    const std::optional<AspectRatio> par = ParseAspectRatio(*v);
+    if (!par) {
+      return Error(
+          node,
+          absl::StrCat("has a malformed preserveAspectRatio \"", absl::Utf8SafeCHexEscape(*v),
+                       "\" (want [defer] none|xMinYMin..xMaxYMax [meet|slice])"),
+          &context);
+    }
+    return *par;
+  }
+
+  absl::Status ReadChildren(const xmlNode* parent, const Context& context) {
     for (const xmlNode* child = parent->children; child; child = child->next) {
       if (!IsSvgElement(child)) continue;
-      absl::Status status = ReadElement(child, ctm);
+      absl::Status status = ReadElement(child, context);
       if (!status.ok()) return status;
     }
     return absl::OkStatus();
   }
 
-  absl::Status ReadElement(const xmlNode* node, const Affine& parent_ctm) {
+  // Hidden reports display="none" (attribute or style): the element and its
+  // subtree draw nothing.
+  static bool Hidden(const xmlNode* node) { return Property(node, "display") == "none"; }
+
+  absl::StatusOr<Affine> TransformOf(const xmlNode* node, const Context& context) const {
+    const std::optional<std::string> t = Attr(node, "transform");
+    if (!t) return Affine{};
+    TransformBuilder builder;
+    const char* it = t->data();
+    const char* end = t->data() + t->size();
+    using Grammar = svgpp::transform_grammar<const char*, TransformBuilder, double>;
+    static const Grammar grammar;
+    const bool ok = qi::phrase_parse(it, end, grammar(boost::phoenix::ref(builder)),
+                                     typename Grammar::skipper_type());
+    if (!ok || it != end) {
+      return Error(node,
+                   absl::StrCat("has a malformed transform at character ", it - t->data(), ": \"",
+                                Snippet(*t, it - t->data()), "\""),
+                   &context);
+    }
+    return builder.map;
+  }
+
+  absl::Status ReadElement(const xmlNode* node, const Context& parent) {
     const absl::string_view name = Name(node);
-    if (Attr(node, "display").value_or("") == "none" ||
-        absl::StrContains(absl::StrReplaceAll(Attr(node, "style").value_or(""), {{" ", ""}}),
-                          "display:none")) {
-      return absl::OkStatus();
+    if (Hidden(node)) return absl::OkStatus();
+    if (IsSilent(name)) return absl::OkStatus();
+    if (++elements_ > kMaxElements) {
+      return Error(node,
+                   absl::StrCat("is beyond the limit of ", kMaxElements,
+                                " drawn elements (with every <use> clone expanded)"),
+                   &parent);
     }
-    static const char* const kSilent[] = {
-        "defs",           "symbol",         "clipPath", "mask",  "marker",        "pattern",
-        "linearGradient", "radialGradient", "filter",   "title", "desc",          "metadata",
-        "style",          "script",         "text",     "image", "foreignObject", "view"};
-    for (const char* s : kSilent) {
-      if (name == s) return absl::OkStatus();
-    }
-    Affine ctm = parent_ctm;
-    if (const std::optional<std::string> t = Attr(node, "transform")) {
-      TransformBuilder builder;
-      const char* it = t->data();
-      const char* end = t->data() + t->size();
-      using Grammar = svgpp::transform_grammar<const char*, TransformBuilder, double>;
-      static const Grammar grammar;
-      const bool ok = qi::phrase_parse(it, end, grammar(boost::phoenix::ref(builder)),
-                                       typename Grammar::skipper_type());
-      if (!ok || it != end) {
-        return Error(node, absl::StrCat("has a malformed transform at character ", it - t->data(),
-                                        ": \"", Snippet(*t, it - t->data()), "\""));
-      }
-      ctm = internal::Compose(parent_ctm, builder.map);
-    }
-    if (name == "g" || name == "a" || name == "switch") return ReadChildren(node, ctm);
-    if (name == "svg" || name == "use") {
-      ++skipped_[std::string(name)];
-      return absl::OkStatus();
-    }
+    Context context = parent;
+    context.fill_rule = FillRuleOf(node, parent);
+    absl::StatusOr<Affine> transform = TransformOf(node, parent);
+    if (!transform.ok()) return transform.status();
+    context.ctm = internal::Compose(parent.ctm, *transform);
+    if (name == "g" || name == "a" || name == "switch") return ReadChildren(node, context);
+    if (name == "use") return ReadUse(node, context);
+    if (name == "svg") return ReadViewport(node, context, std::nullopt, std::nullopt);
     PathBuilder path;
     absl::Status status = absl::OkStatus();
     if (name == "path") {
-      status = ReadPathData(node, &path);
+      status = ReadPathData(node, context, &path);
     } else if (name == "rect") {
-      status = ReadRect(node, &path);
+      status = ReadRect(node, context, &path);
     } else if (name == "circle" || name == "ellipse") {
-      status = ReadEllipse(node, name == "circle", &path);
+      status = ReadEllipse(node, context, name == "circle", &path);
     } else if (name == "polygon" || name == "polyline") {
-      status = ReadPoints(node, name == "polygon", &path);
+      status = ReadPoints(node, context, name == "polygon", &path);
     } else if (name == "line") {
-      status = ReadLineElement(node, &path);
+      status = ReadLineElement(node, context, &path);
     } else {
       ++skipped_[std::string(name)];
       return absl::OkStatus();
     }
     if (!status.ok()) return status;
-    AddPieces(node, path.subpaths(), ctm);
-    return absl::OkStatus();
+    return AddPieces(node, context, path.subpaths(), name == "path");
   }
 
-  // LengthAttr reads a length attribute in user units; `fallback` when absent.
-  absl::StatusOr<double> LengthAttr(const xmlNode* node, const char* name,
-                                    std::optional<double> fallback) {
+  // ReadUse draws the clone of the element a <use> refers to. `context`
+  // already holds the <use>'s transform and fill-rule, which the clone
+  // inherits (SVG 2: the clone is a child of the <use>; x, y translate it).
+  absl::Status ReadUse(const xmlNode* use, const Context& context) {
+    const std::optional<std::string> href = Href(use);
+    if (!href || absl::StripAsciiWhitespace(*href).empty()) {
+      return Refuse(use, context, "no href (nothing to clone)");
+    }
+    const absl::string_view ref = absl::StripAsciiWhitespace(*href);
+    if (!absl::StartsWith(ref, "#")) {
+      return Refuse(use, context,
+                    absl::StrCat("href \"", absl::Utf8SafeCHexEscape(ref),
+                                 "\" refers to another file; only references into this drawing "
+                                 "(\"#id\") are read"));
+    }
+    const std::string id(ref.substr(1));
+    const auto found = ids_.find(id);
+    absl::StatusOr<double> x = LengthAttr(use, context, "x", 0.0, Axis::kX);
+    absl::StatusOr<double> y = LengthAttr(use, context, "y", 0.0, Axis::kY);
+    if (!x.ok()) return x.status();
+    if (!y.ok()) return y.status();
+    const Vec2 origin_mm = context.ctm.Apply({*x, *y});
+    if (found == ids_.end()) {
+      return Error(use,
+                   absl::StrCat("at ", Mm(origin_mm), " refers to #", absl::Utf8SafeCHexEscape(id),
+                                ", which no element of the drawing has"),
+                   &context);
+    }
+    const xmlNode* target = found->second;
+    if (const auto dup = duplicate_ids_.find(id); dup != duplicate_ids_.end()) {
+      notes_.push_back(absl::StrCat(Describe(use), context.clone_suffix, ": id \"",
+                                    absl::Utf8SafeCHexEscape(id), "\" is on ", Describe(target),
+                                    " and ", Describe(dup->second), "; the first is cloned"));
+    }
+    // A cycle: the target is the <use> itself or contains it, or is being
+    // cloned already further out.
+    bool cycle = false;
+    for (const xmlNode* a = use; a && !cycle; a = a->parent) cycle = a == target;
+    for (const xmlNode* e : expanding_) cycle = cycle || e == target;
+    if (cycle) {
+      return Error(use,
+                   absl::StrCat("refers to #", absl::Utf8SafeCHexEscape(id), " (", Describe(target),
+                                "), which contains this <use>: a <use> cycle"),
+                   &context);
+    }
+    if (context.use_depth >= kMaxUseDepth) {
+      return Error(use,
+                   absl::StrCat("refers to #", absl::Utf8SafeCHexEscape(id), " through more than ",
+                                kMaxUseDepth, " nested <use> elements"),
+                   &context);
+    }
+    if (!IsSvgElement(target) || (IsSilent(Name(target)) && Name(target) != "symbol")) {
+      notes_.push_back(absl::StrCat(Describe(use), context.clone_suffix, ": refers to ",
+                                    Describe(target), ", which draws nothing"));
+      return absl::OkStatus();
+    }
+    Context clone = context;
+    clone.ctm = internal::Compose(context.ctm, Translation(*x, *y));
+    clone.use_depth = context.use_depth + 1;
+    clone.clone_suffix = absl::StrCat(", cloned by ", Describe(use), context.clone_suffix);
+    expanding_.push_back(target);
+    absl::Status status;
+    if (Name(target) == "symbol" || Name(target) == "svg") {
+      // The <use>'s width and height (when given) size the viewport
+      // instead of the element's own.
+      std::optional<double> width, height;
+      for (auto [attr, axis, out] :
+           {std::tuple{"width", Axis::kX, &width}, std::tuple{"height", Axis::kY, &height}}) {
+        if (!Attr(use, attr)) continue;
+        absl::StatusOr<double> v = LengthAttr(use, context, attr, std::nullopt, axis);
+        if (!v.ok()) {
+          status = v.status();
+          break;
+        }
+        *out = *v;
+      }
+      if (status.ok() && !Hidden(target)) {
+        // A <symbol>'s own transform is not part of SVG; a nested <svg>'s
+        // is (SVG 2).
+        Context inner = clone;
+        inner.fill_rule = FillRuleOf(target, clone);
+        if (Name(target) == "svg") {
+          absl::StatusOr<Affine> t = TransformOf(target, clone);
+          if (t.ok()) {
+            inner.ctm = internal::Compose(clone.ctm, *t);
+          } else {
+            status = t.status();
+          }
+        }
+        if (status.ok()) status = ReadViewport(target, inner, width, height);
+      }
+    } else {
+      status = ReadElement(target, clone);
+    }
+    expanding_.pop_back();
+    return status;
+  }
+
+  // ReadViewport draws the children of a <symbol> (cloned) or a nested
+  // <svg>: a viewport at (x, y) of size width x height (default 100% of the
+  // enclosing viewport, or `width`/`height` from the <use>), into which the
+  // element's viewBox is fitted by its preserveAspectRatio. The viewport
+  // does not clip (pockets are not clipped).
+  absl::Status ReadViewport(const xmlNode* node, const Context& context,
+                            std::optional<double> width, std::optional<double> height) {
+    absl::StatusOr<double> x = LengthAttr(node, context, "x", 0.0, Axis::kX);
+    absl::StatusOr<double> y = LengthAttr(node, context, "y", 0.0, Axis::kY);
+    if (!x.ok()) return x.status();
+    if (!y.ok()) return y.status();
+    std::optional<double> size[2] = {width, height};
+    const char* const names[2] = {"width", "height"};
+    for (int i = 0; i < 2; ++i) {
+      if (size[i] || !Attr(node, names[i])) continue;
+      absl::StatusOr<double> v =
+          LengthAttr(node, context, names[i], std::nullopt, i == 0 ? Axis::kX : Axis::kY);
+      if (!v.ok()) return v.status();
+      size[i] = *v;
+    }
+    // Absent: 100% of the enclosing viewport.
+    for (int i = 0; i < 2; ++i) {
+      if (!size[i] && context.viewport)
+        size[i] = i == 0 ? context.viewport->x : context.viewport->y;
+    }
+    const Vec2 origin_mm = context.ctm.Apply({*x, *y});
+    if ((size[0] && !(*size[0] > 0.0)) || (size[1] && !(*size[1] > 0.0))) {
+      return Degenerate(node, context, origin_mm,
+                        "a viewport of zero width or height draws nothing");
+    }
+    Context inner = context;
+    inner.ctm = internal::Compose(context.ctm, Translation(*x, *y));
+    inner.viewport =
+        size[0] && size[1] ? std::optional<Vec2>(Vec2{*size[0], *size[1]}) : std::nullopt;
+    if (const std::optional<std::string> v = Attr(node, "viewBox")) {
+      const std::optional<std::vector<double>> box = ParseNumbers(*v);
+      if (!box || box->size() != 4 || !((*box)[2] > 0.0) || !((*box)[3] > 0.0)) {
+        return Error(node,
+                     absl::StrCat("has a malformed viewBox \"", absl::Utf8SafeCHexEscape(*v),
+                                  "\" (want min-x min-y width height, sizes > 0)"),
+                     &context);
+      }
+      if (!size[0] || !size[1]) {
+        return Error(node,
+                     "has a viewBox but no width and height, and the drawing's viewport has no "
+                     "size to take 100% of",
+                     &context);
+      }
+      absl::StatusOr<AspectRatio> par = AspectRatioOf(node, context);
+      if (!par.ok()) return par.status();
+      inner.ctm =
+          internal::Compose(context.ctm, ViewBoxTransform(*box, *x, *y, *size[0], *size[1], *par));
+      inner.viewport = Vec2{(*box)[2], (*box)[3]};
+    }
+    return ReadChildren(node, inner);
+  }
+
+  enum class Axis { kNone, kX, kY };
+
+  // LengthAttr reads a length attribute in user units; `fallback` when
+  // absent. Percentages are read only for `axis` kX/kY (of the nearest
+  // viewport's width or height); elsewhere they are refused.
+  absl::StatusOr<double> LengthAttr(const xmlNode* node, const Context& context, const char* name,
+                                    std::optional<double> fallback, Axis axis = Axis::kNone) {
     const std::optional<std::string> v = Attr(node, name);
     if (!v || absl::StripAsciiWhitespace(*v).empty() || *v == "auto") {
       if (fallback) return *fallback;
-      return Error(node, absl::StrCat("has no ", name));
+      return Error(node, absl::StrCat("has no ", name), &context);
     }
     const std::optional<Length> length = ParseLength(*v);
-    if (!length) return Error(node, absl::StrCat("has a malformed ", name, " \"", *v, "\""));
+    if (!length) {
+      return Error(node, absl::StrCat("has a malformed ", name, " \"", *v, "\""), &context);
+    }
+    if (length->unit == "%" && axis != Axis::kNone) {
+      if (!context.viewport) {
+        return Error(node,
+                     absl::StrCat(name, " \"", *v,
+                                  "\" is a percentage of a viewport of unknown size (give the "
+                                  "root a viewBox, or width and height)"),
+                     &context);
+      }
+      return length->value / 100.0 * (axis == Axis::kX ? context.viewport->x : context.viewport->y);
+    }
     const std::optional<double> px = PxPerUnit(length->unit);
     if (!px) {
       return Error(node,
                    absl::StrCat(name, " \"", *v,
-                                "\" is relative (%, em, ex); give it in px, mm, cm, in, pt or pc"));
+                                "\" is relative (%, em, ex); give it in px, mm, cm, in, pt or pc"),
+                   &context);
     }
     return length->value * *px;
   }
 
-  absl::Status ReadPathData(const xmlNode* node, PathBuilder* path) {
+  absl::Status ReadPathData(const xmlNode* node, const Context& context, PathBuilder* path) {
     const std::string d = Attr(node, "d").value_or("");
     const char* it = d.data();
     const char* end = d.data() + d.size();
@@ -547,25 +1018,27 @@ class SvgReader {
     const bool ok = qi::phrase_parse(it, end, grammar(boost::phoenix::ref(*path)),
                                      typename Grammar::skipper_type());
     if (!ok || it != end) {
-      return Error(node, absl::StrCat("has malformed path data at character ", it - d.data(),
-                                      ": \"", Snippet(d, it - d.data()), "\""));
+      return Error(node,
+                   absl::StrCat("has malformed path data at character ", it - d.data(), ": \"",
+                                Snippet(d, it - d.data()), "\""),
+                   &context);
     }
     return absl::OkStatus();
   }
 
-  absl::Status ReadRect(const xmlNode* node, PathBuilder* path) {
-    absl::StatusOr<double> x = LengthAttr(node, "x", 0.0), y = LengthAttr(node, "y", 0.0);
-    absl::StatusOr<double> w = LengthAttr(node, "width", std::nullopt);
-    absl::StatusOr<double> h = LengthAttr(node, "height", std::nullopt);
+  absl::Status ReadRect(const xmlNode* node, const Context& context, PathBuilder* path) {
+    absl::StatusOr<double> x = LengthAttr(node, context, "x", 0.0);
+    absl::StatusOr<double> y = LengthAttr(node, context, "y", 0.0);
+    absl::StatusOr<double> w = LengthAttr(node, context, "width", std::nullopt);
+    absl::StatusOr<double> h = LengthAttr(node, context, "height", std::nullopt);
     for (const auto* v : {&x, &y, &w, &h}) {
       if (!v->ok()) return v->status();
     }
     if (!(*w > 0.0) || !(*h > 0.0)) {
-      notes_.push_back(absl::StrCat("skipped <rect> at line ", xmlGetLineNo(node),
-                                    ": width and height must be > 0"));
-      return absl::OkStatus();
+      return Degenerate(node, context, context.ctm.Apply({*x, *y}), "width and height must be > 0");
     }
-    absl::StatusOr<double> rx = LengthAttr(node, "rx", -1.0), ry = LengthAttr(node, "ry", -1.0);
+    absl::StatusOr<double> rx = LengthAttr(node, context, "rx", -1.0);
+    absl::StatusOr<double> ry = LengthAttr(node, context, "ry", -1.0);
     if (!rx.ok()) return rx.status();
     if (!ry.ok()) return ry.status();
     double a = *rx, b = *ry;
@@ -590,38 +1063,42 @@ class SvgReader {
     return absl::OkStatus();
   }
 
-  absl::Status ReadEllipse(const xmlNode* node, bool circle, PathBuilder* path) {
-    absl::StatusOr<double> cx = LengthAttr(node, "cx", 0.0), cy = LengthAttr(node, "cy", 0.0);
+  absl::Status ReadEllipse(const xmlNode* node, const Context& context, bool circle,
+                           PathBuilder* path) {
+    absl::StatusOr<double> cx = LengthAttr(node, context, "cx", 0.0);
+    absl::StatusOr<double> cy = LengthAttr(node, context, "cy", 0.0);
     if (!cx.ok()) return cx.status();
     if (!cy.ok()) return cy.status();
     double rx = 0.0, ry = 0.0;
     if (circle) {
-      absl::StatusOr<double> r = LengthAttr(node, "r", std::nullopt);
+      absl::StatusOr<double> r = LengthAttr(node, context, "r", std::nullopt);
       if (!r.ok()) return r.status();
       rx = ry = *r;
     } else {
-      absl::StatusOr<double> a = LengthAttr(node, "rx", -1.0), b = LengthAttr(node, "ry", -1.0);
+      absl::StatusOr<double> a = LengthAttr(node, context, "rx", -1.0);
+      absl::StatusOr<double> b = LengthAttr(node, context, "ry", -1.0);
       if (!a.ok()) return a.status();
       if (!b.ok()) return b.status();
       rx = *a < 0.0 ? *b : *a;
       ry = *b < 0.0 ? *a : *b;
     }
     if (!(rx > 0.0) || !(ry > 0.0)) {
-      notes_.push_back(absl::StrCat("skipped <", Name(node), "> at line ", xmlGetLineNo(node),
-                                    ": radius must be > 0"));
-      return absl::OkStatus();
+      return Degenerate(node, context, context.ctm.Apply({*cx, *cy}), "radius must be > 0");
     }
     path->AddEllipse({*cx, *cy}, rx, ry);
     return absl::OkStatus();
   }
 
-  absl::Status ReadPoints(const xmlNode* node, bool closed, PathBuilder* path) {
+  absl::Status ReadPoints(const xmlNode* node, const Context& context, bool closed,
+                          PathBuilder* path) {
     const std::string text = Attr(node, "points").value_or("");
     const std::optional<std::vector<double>> numbers = ParseNumbers(text);
-    if (!numbers)
-      return Error(node, absl::StrCat("has malformed points \"", Snippet(text, 0), "\""));
+    if (!numbers) {
+      return Error(node, absl::StrCat("has malformed points \"", Snippet(text, 0), "\""), &context);
+    }
     if (numbers->size() % 2 != 0) {
-      return Error(node, absl::StrCat("has an odd number of coordinates (", numbers->size(), ")"));
+      return Error(node, absl::StrCat("has an odd number of coordinates (", numbers->size(), ")"),
+                   &context);
     }
     using Abs = PathBuilder::Abs;
     for (size_t i = 0; i + 1 < numbers->size(); i += 2) {
@@ -636,9 +1113,11 @@ class SvgReader {
     return absl::OkStatus();
   }
 
-  absl::Status ReadLineElement(const xmlNode* node, PathBuilder* path) {
-    absl::StatusOr<double> x1 = LengthAttr(node, "x1", 0.0), y1 = LengthAttr(node, "y1", 0.0);
-    absl::StatusOr<double> x2 = LengthAttr(node, "x2", 0.0), y2 = LengthAttr(node, "y2", 0.0);
+  absl::Status ReadLineElement(const xmlNode* node, const Context& context, PathBuilder* path) {
+    absl::StatusOr<double> x1 = LengthAttr(node, context, "x1", 0.0);
+    absl::StatusOr<double> y1 = LengthAttr(node, context, "y1", 0.0);
+    absl::StatusOr<double> x2 = LengthAttr(node, context, "x2", 0.0);
+    absl::StatusOr<double> y2 = LengthAttr(node, context, "y2", 0.0);
     for (const auto* v : {&x1, &y1, &x2, &y2}) {
       if (!v->ok()) return v->status();
     }
@@ -650,16 +1129,19 @@ class SvgReader {
   }
 
   // AddPieces maps the element's subpaths to millimetres and keeps them as
-  // pieces, dropping lines shorter than the tolerance (their neighbours then
-  // meet within it).
-  void AddPieces(const xmlNode* node, const std::vector<Subpath>& subpaths, const Affine& ctm) {
-    std::string base = absl::StrCat("<", Name(node));
-    if (const std::optional<std::string> id = Attr(node, "id"))
-      absl::StrAppend(&base, " id=\"", *id, "\"");
-    absl::StrAppend(&base, "> at line ", xmlGetLineNo(node));
+  // pieces of one new fill group (the element's fill-rule), dropping lines
+  // shorter than the tolerance (their neighbours then meet within it).
+  // Sources name the subpath (from 1) of a <path>; other shapes have one.
+  absl::Status AddPieces(const xmlNode* node, const Context& context,
+                         const std::vector<Subpath>& subpaths, bool is_path) {
+    const Affine& ctm = context.ctm;
+    const uint32_t group = static_cast<uint32_t>(group_rules_.size());
+    bool any = false;
     for (size_t k = 0; k < subpaths.size(); ++k) {
       Piece piece;
-      piece.source = subpaths.size() > 1 ? absl::StrCat(base, ", subpath ", k + 1) : base;
+      piece.group = group;
+      piece.source = absl::StrCat(Describe(node), is_path ? absl::StrCat(", subpath ", k + 1) : "",
+                                  context.clone_suffix);
       for (const UserCurve& c : subpaths[k].curves) {
         switch (c.kind) {
           case UserCurve::kLine: {
@@ -673,6 +1155,9 @@ class SvgReader {
                                                          ctm.Apply(c.p[2]), ctm.Apply(c.p[3])));
             break;
           case UserCurve::kArc: {
+            // The affine image of an elliptical arc is the elliptical arc of
+            // the mapped center and semi-diameters: exact under any
+            // transform.
             const EllipticalArc e{ctm.Apply(c.arc.center), ctm.ApplyLinear(c.arc.u),
                                   ctm.ApplyLinear(c.arc.v), c.arc.start, c.arc.sweep};
             piece.segments.push_back(internal::ToSegment(e));
@@ -681,24 +1166,69 @@ class SvgReader {
         }
       }
       if (piece.segments.empty()) {
-        notes_.push_back(absl::StrCat("skipped ", piece.source, ": shorter than the tolerance"));
+        // Only line-only subpaths end up empty (curves are always kept).
+        const Vec2 at = subpaths[k].curves.empty() ? Vec2{} : ctm.Apply(subpaths[k].curves[0].p[0]);
+        const std::string what =
+            absl::StrCat(piece.source, ", at ", Mm(at), ": shorter than the tolerance");
+        if (options_.strict) {
+          return absl::InvalidArgumentError(
+              absl::StrCat(source_, ": ", what, " (refused: strict)"));
+        }
+        notes_.push_back(absl::StrCat("skipped ", what));
         continue;
       }
+      segments_ += piece.segments.size();
+      if (segments_ > kMaxSegments) {
+        return Error(node,
+                     absl::StrCat("is beyond the limit of ", kMaxSegments,
+                                  " segments (with every <use> clone expanded)"),
+                     &context);
+      }
       pieces_.push_back(std::move(piece));
+      any = true;
     }
+    if (any) group_rules_.push_back(context.fill_rule);
+    return absl::OkStatus();
   }
 
+  absl::string_view text_;
   absl::string_view source_;
   const DrawingOptions& options_;
+  std::vector<size_t> line_starts_;               // offset of each line's first character
+  mutable std::map<const xmlNode*, long> lines_;  // Line's answers (a memo)
   std::vector<Piece> pieces_;
+  std::vector<FillRule> group_rules_;
   std::map<std::string, int> skipped_;
   std::vector<std::string> notes_;
+  std::map<std::string, const xmlNode*> ids_;
+  std::map<std::string, const xmlNode*> duplicate_ids_;
+  std::vector<const xmlNode*> expanding_;
+  size_t elements_ = 0;
+  size_t segments_ = 0;
 };
+
+// WithWarnings appends a summary of the warnings to an error, so that what
+// was skipped (often the cause) is not lost with the result.
+absl::Status WithWarnings(const absl::Status& status, const std::vector<std::string>& warnings) {
+  if (status.ok() || warnings.empty()) return status;
+  constexpr size_t kShown = 5;
+  std::vector<std::string> shown(warnings.begin(),
+                                 warnings.begin() + std::min(kShown, warnings.size()));
+  std::string summary = absl::StrJoin(shown, "; ");
+  if (warnings.size() > kShown)
+    absl::StrAppend(&summary, "; and ", warnings.size() - kShown, " more");
+  return absl::Status(
+      status.code(),
+      absl::StrCat(status.message(), " [while reading, ", warnings.size(),
+                   warnings.size() == 1 ? " warning: " : " warnings: ", summary, "]"));
+}
 
 }  // namespace
 
-absl::StatusOr<ImportedDrawing> ParseSvg(absl::string_view text, const DrawingOptions& options,
-                                         absl::string_view source) {
+namespace internal {
+
+absl::StatusOr<SvgPieces> ReadSvgPieces(absl::string_view text, const DrawingOptions& options,
+                                        absl::string_view source) {
   if (!(options.tolerance > 0.0)) {
     return absl::InvalidArgumentError("the joining tolerance must be > 0");
   }
@@ -718,10 +1248,11 @@ absl::StatusOr<ImportedDrawing> ParseSvg(absl::string_view text, const DrawingOp
   ctxt->_private = &first;
   ctxt->sax->serror = RecordFirstXmlError;
   const std::string url(source);
-  // No network, no external entities or DTDs (not asked for).
-  std::unique_ptr<xmlDoc, XmlDocFree> doc(
-      xmlCtxtReadMemory(ctxt.get(), text.data(), static_cast<int>(text.size()), url.c_str(),
-                        nullptr, XML_PARSE_NONET | XML_PARSE_NOERROR | XML_PARSE_NOWARNING));
+  // No network, no external entities or DTDs (not asked for); line numbers
+  // beyond 65535 kept.
+  std::unique_ptr<xmlDoc, XmlDocFree> doc(xmlCtxtReadMemory(
+      ctxt.get(), text.data(), static_cast<int>(text.size()), url.c_str(), nullptr,
+      XML_PARSE_NONET | XML_PARSE_NOERROR | XML_PARSE_NOWARNING | XML_PARSE_BIG_LINES));
   if (!doc || first.seen) {
     std::string message = first.seen ? first.message : "not well-formed XML";
     while (!message.empty() && absl::ascii_isspace(static_cast<unsigned char>(message.back()))) {
@@ -735,32 +1266,56 @@ absl::StatusOr<ImportedDrawing> ParseSvg(absl::string_view text, const DrawingOp
     return absl::InvalidArgumentError(
         absl::StrCat(source, ": the root element is <", root ? Name(root) : "", ">, not <svg>"));
   }
-  ImportedDrawing drawing;
-  SvgReader reader(source, options);
-  if (absl::Status status = reader.ReadRoot(root, &drawing); !status.ok()) return status;
-  reader.AppendWarnings(&drawing.warnings);
-  if (reader.pieces().empty()) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        source,
-        ": no closed path: no <path>, <rect>, <circle>, <ellipse> or <polygon> with an "
-        "outline"));
+  SvgPieces out;
+  SvgReader reader(text, source, options);
+  absl::Status status = reader.ReadRoot(root, &out.drawing);
+  reader.AppendWarnings(&out.drawing.warnings);
+  if (!status.ok()) return WithWarnings(status, out.drawing.warnings);
+  out.pieces = std::move(reader.pieces());
+  out.group_rules = std::move(reader.group_rules());
+  return out;
+}
+
+}  // namespace internal
+
+absl::StatusOr<ImportedDrawing> ParseSvg(absl::string_view text, const DrawingOptions& options,
+                                         absl::string_view source) {
+  absl::StatusOr<internal::SvgPieces> read = internal::ReadSvgPieces(text, options, source);
+  if (!read.ok()) return read.status();
+  ImportedDrawing& drawing = read->drawing;
+  if (read->pieces.empty()) {
+    return WithWarnings(
+        absl::InvalidArgumentError(absl::StrCat(
+            source,
+            ": no closed path: no <path>, <rect>, <circle>, <ellipse> or <polygon> with an "
+            "outline")),
+        drawing.warnings);
   }
-  bool any_closed = false;
-  for (const Piece& p : reader.pieces()) {
-    any_closed = any_closed || Distance(internal::StartPoint(p.segments.front()),
-                                        internal::EndPoint(p.segments.back())) <= options.tolerance;
+  internal::AssemblyOptions assembly;
+  assembly.tolerance = options.tolerance;
+  assembly.strict = options.strict;
+  assembly.group_rules = read->group_rules;
+  // Each element is filled by its own fill-rule; elements combine even-odd,
+  // so that a hole drawn as an element of its own (a <circle> or its <use>
+  // clone inside the plate) is an island, as CAM programs read outlines.
+  assembly.across_groups = FillRule::kEvenOdd;
+  absl::StatusOr<internal::AssembledDrawing> assembled =
+      internal::AssemblePockets(read->pieces, assembly);
+  if (!assembled.ok()) {
+    return WithWarnings(
+        absl::InvalidArgumentError(absl::StrCat(
+            source, ": ", absl::IsNotFound(assembled.status()) ? "no closed path: " : "",
+            assembled.status().message())),
+        drawing.warnings);
   }
-  absl::StatusOr<std::vector<internal::AssembledLoop>> loops =
-      internal::ChainPieces(reader.pieces(), options.tolerance);
-  if (!loops.ok()) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(source, ": ", any_closed ? "" : "no closed path: ", loops.status().message()));
-  }
-  drawing.pockets = internal::NestLoops(*loops, options.tolerance);
+  drawing.pockets = std::move(assembled->pockets);
+  drawing.segment_sources = std::move(assembled->segment_sources);
+  for (std::string& w : assembled->warnings) drawing.warnings.push_back(std::move(w));
   if (drawing.pockets.empty()) {
-    return absl::InvalidArgumentError(absl::StrCat(source, ": no closed path"));
+    return WithWarnings(absl::InvalidArgumentError(absl::StrCat(source, ": no closed path")),
+                        drawing.warnings);
   }
-  return drawing;
+  return std::move(drawing);
 }
 
 absl::StatusOr<ImportedDrawing> ReadSvgFile(const std::string& path,

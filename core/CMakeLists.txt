@@ -10,6 +10,7 @@ add_library(pocketing_core STATIC
   toolpath.cc
   coverage.cc
   machining.cc
+  region.cc
   internal/feature_index.cc
   internal/node_array.cc
 )

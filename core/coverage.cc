@@ -100,7 +100,84 @@ double PositiveTriangleArea(Vec2 a, Vec2 b, Vec2 c, double va, double vb, double
 // integrated on.
 constexpr int kCellRefinement = 6;
 
+// QuadCell is a square of the certification quadtree: its centre and side.
+struct QuadCell {
+  Vec2 centre;
+  double size = 0.0;
+};
+
+// MaxDistanceToNearest returns max over the square `q` of min over `x` of
+// |p - x|: an upper bound of d_P on the square when every x is a point of
+// P (docs/design/certified_topology.md, "Sharper bound"). On each Voronoi
+// cell of `x` clipped to the square, |p - x_i| is convex, so the maximum is
+// at a vertex of a clipped cell: a corner of the square, a bisector's
+// crossing of an edge, or a circumcentre inside the square. Exact up to
+// rounding (~1e-15 relative).
+double MaxDistanceToNearest(const QuadCell& q, std::span<const Vec2> x) {
+  const double a = 0.5 * q.size;
+  const double x0 = q.centre.x - a, x1 = q.centre.x + a, y0 = q.centre.y - a, y1 = q.centre.y + a;
+  auto inside = [&](Vec2 p) {
+    const double slack = 1e-12 * q.size;
+    return p.x >= x0 - slack && p.x <= x1 + slack && p.y >= y0 - slack && p.y <= y1 + slack;
+  };
+  auto value = [&](Vec2 p) {
+    double m = std::numeric_limits<double>::infinity();
+    for (Vec2 xi : x) m = std::min(m, SquaredNorm(p - xi));
+    return m;
+  };
+  double best = std::max({value({x0, y0}), value({x1, y0}), value({x0, y1}), value({x1, y1})});
+  const size_t n = x.size();
+  for (size_t i = 0; i < n; ++i) {
+    for (size_t j = i + 1; j < n; ++j) {
+      // Bisector: points p with (p - m)·u = 0, m the midpoint, u = x_j - x_i.
+      const Vec2 u = x[j] - x[i], m = 0.5 * (x[i] + x[j]);
+      if (u.x == 0.0 && u.y == 0.0) continue;
+      // Crossings with the vertical edges x = x0, x1 and horizontal y = y0, y1.
+      for (double ex : {x0, x1}) {
+        if (u.y != 0.0) {
+          const Vec2 p{ex, m.y - (ex - m.x) * u.x / u.y};
+          if (inside(p)) best = std::max(best, value(p));
+        }
+      }
+      for (double ey : {y0, y1}) {
+        if (u.x != 0.0) {
+          const Vec2 p{m.x - (ey - m.y) * u.y / u.x, ey};
+          if (inside(p)) best = std::max(best, value(p));
+        }
+      }
+      for (size_t k = j + 1; k < n; ++k) {
+        // Circumcentre of x_i, x_j, x_k.
+        const Vec2 b = x[j] - x[i], c = x[k] - x[i];
+        const double det = 2.0 * Cross(b, c);
+        if (det == 0.0) continue;
+        const double b2 = SquaredNorm(b), c2 = SquaredNorm(c);
+        const Vec2 p = x[i] + Vec2{(c.y * b2 - b.y * c2) / det, (b.x * c2 - c.x * b2) / det};
+        if (inside(p)) best = std::max(best, value(p));
+      }
+    }
+  }
+  return std::sqrt(best);
+}
+
+// RefinedFind is a residual point found by the quadtree in a grid cell none
+// of whose corners is residual: the point, its exact distance to the
+// toolpath, the side of the quadtree square centred on it, and the cell.
+struct RefinedFind {
+  Vec2 point;
+  double distance = 0.0;
+  double size = 0.0;
+  int64_t ci = 0, cj = 0;
+};
+
+// kLocalGridNodes caps the side of the local grid a refined region is
+// outlined on (nodes per side).
+constexpr int kLocalGridSide = 64;
+
 }  // namespace
+
+double CertifiedThickness(double tolerance, double h) {
+  return std::min(std::max(tolerance, h / 1024.0), h * std::sqrt(2.0));
+}
 
 PocketField::PocketField(const Boundary& boundary, const Grid& grid)
     : boundary_(&boundary), marcher_(grid, Scheme::kExact, boundary.features()) {}
@@ -242,7 +319,87 @@ absl::StatusOr<CoverageReport> ComputeCoverage(const PocketField& field,
       }
     }
   }
-  if (residual.empty()) return report;
+
+  // Certification between the nodes (docs/design/certified_topology.md, §1):
+  // every cell that the corner bound cannot clear and that has no corner
+  // next to a residual node is refined by a quadtree of exact evaluations.
+  const double eps = 0.5 * CertifiedThickness(tol, h);
+  report.certified_thickness = 2.0 * eps;
+  std::vector<RefinedFind> finds;
+  {
+    // The cells the area of a grid region integrates (region_area below:
+    // within 3 cells of one of its residual nodes) are that region's.
+    std::vector<uint8_t> region_cell(static_cast<size_t>((gw - 1) * (gh - 1)), 0);
+    for (const UncoveredNode& u : residual) {
+      const int64_t i0 = u.node % gw, j0 = u.node / gw;
+      for (int64_t cj = std::max<int64_t>(j0 - 3, 0); cj <= std::min(j0 + 2, gh - 2); ++cj) {
+        for (int64_t ci = std::max<int64_t>(i0 - 3, 0); ci <= std::min(i0 + 2, gw - 2); ++ci) {
+          region_cell[static_cast<size_t>(cj * (gw - 1) + ci)] = 1;
+        }
+      }
+    }
+    // upper returns an upper bound of the true f at a node: marched values
+    // are distances to actual points, so they only overestimate inside the
+    // region; outside it (phi <= 0) f <= -W.
+    auto upper = [&](size_t node) { return phi[node] > 0.0 ? f[node] : -w; };
+    const double corner_threshold = eps - h * std::sqrt(0.5);
+    const Boundary& walls = field.boundary();
+    std::vector<QuadCell> stack;
+    for (int64_t cj = 0; cj + 1 < gh; ++cj) {
+      for (int64_t ci = 0; ci + 1 < gw; ++ci) {
+        const size_t c00 = static_cast<size_t>(cj * gw + ci), c10 = c00 + 1, c01 = c00 + gw,
+                     c11 = c01 + 1;
+        // Every point of the cell is within h/sqrt(2) of its nearest corner.
+        const double highest = std::max({upper(c00), upper(c10), upper(c01), upper(c11)});
+        if (!(highest > corner_threshold)) continue;
+        if (region_cell[static_cast<size_t>(cj * (gw - 1) + ci)]) continue;
+        ++report.refined_cells;
+        const Vec2 o = grid.Position(static_cast<uint32_t>(ci), static_cast<uint32_t>(cj));
+        stack.clear();
+        stack.push_back({{o.x + 0.5 * h, o.y + 0.5 * h}, h});
+        while (!stack.empty()) {
+          const QuadCell q = stack.back();
+          stack.pop_back();
+          ++report.refinement_evaluations;
+          const double half_diagonal = q.size * std::sqrt(0.5);
+          const internal::NearestFeature nearest = index.Nearest(q.centre);
+          const double d = nearest.point.distance;
+          if (d - reach + half_diagonal <= eps) continue;  // f <= d - reach
+          // The sharper bound from P's points nearest to the centre and the
+          // corners (a gap between two passes that nearly leaves material
+          // is cleared here at once, not at depth log2(h / tol)).
+          if (nearest.feature != internal::kNoIndexedFeature) {
+            Vec2 x[5];
+            x[0] = nearest.point.point;
+            bool all_found = true;
+            const double a = 0.5 * q.size;
+            for (int k = 0; k < 4; ++k) {
+              const internal::NearestFeature at =
+                  index.Nearest({q.centre.x + ((k & 1) ? a : -a), q.centre.y + ((k & 2) ? a : -a)});
+              all_found = all_found && at.feature != internal::kNoIndexedFeature;
+              x[k + 1] = at.point.point;
+            }
+            report.refinement_evaluations += 4;
+            if (all_found && MaxDistanceToNearest(q, x) - reach <= eps) continue;
+          }
+          const double fv = std::min(d - reach, walls.SignedDistance(q.centre) - w);
+          if (fv > 0.0) {
+            finds.push_back({q.centre, d, q.size, ci, cj});
+            break;
+          }
+          if (fv + half_diagonal <= eps) continue;
+          const double quarter = 0.25 * q.size;
+          for (int k = 0; k < 4; ++k) {
+            stack.push_back({{q.centre.x + ((k & 1) ? quarter : -quarter),
+                              q.centre.y + ((k & 2) ? quarter : -quarter)},
+                             0.5 * q.size});
+          }
+        }
+      }
+      if (stop && (cj & 63) == 63 && stop()) return absl::CancelledError("coverage stopped");
+    }
+  }
+  if (residual.empty() && finds.empty()) return report;
 
   // Regions: loops of f just above 0 (a node is residual iff f > 0).
   std::vector<RegionLoops> regions;
@@ -333,6 +490,30 @@ absl::StatusOr<CoverageReport> ComputeCoverage(const PocketField& field,
     }
     return area;
   };
+  // deepest_near refines a deepest point found at spacing `spacing`: 9x9
+  // patterns of exact evaluations at spacing/4, /16, /64, each repeated
+  // from its best point while it improves (at most 8 times), so that the
+  // search can follow a thin region to its deepest part.
+  auto deepest_near = [&](Vec2 x, double dx, double spacing) {
+    for (double step = spacing / 4.0; step > spacing / 100.0; step /= 4.0) {
+      for (int round = 0; round < 8; ++round) {
+        const Vec2 centre = x;
+        for (int j = -4; j <= 4; ++j) {
+          for (int i = -4; i <= 4; ++i) {
+            if (i == 0 && j == 0) continue;
+            const Vec2 q{centre.x + i * step, centre.y + j * step};
+            const double d = exact_distance(q);
+            if (d > dx && boundary.SignedDistance(q) >= w) {
+              x = q;
+              dx = d;
+            }
+          }
+        }
+        if (x.x == centre.x && x.y == centre.y) break;
+      }
+    }
+    return std::pair<Vec2, double>(x, dx);
+  };
   for (size_t k = 0; k < regions.size(); ++k) {
     if (samples[k].empty()) continue;
     ResidualRegion region;
@@ -344,26 +525,124 @@ absl::StatusOr<CoverageReport> ComputeCoverage(const PocketField& field,
     for (const ResidualSample& s : samples[k]) {
       if (s.distance > best->distance) best = &s;
     }
-    // Refine the deepest point: three 9x9 patterns of exact evaluations.
-    Vec2 x = best->point;
-    double dx = best->distance;
-    for (double spacing = h / 4.0; spacing > h / 100.0; spacing /= 4.0) {
-      const Vec2 centre = x;
-      for (int j = -4; j <= 4; ++j) {
-        for (int i = -4; i <= 4; ++i) {
-          if (i == 0 && j == 0) continue;
-          const Vec2 q{centre.x + i * spacing, centre.y + j * spacing};
-          const double d = exact_distance(q);
-          if (d > dx && boundary.SignedDistance(q) >= w) {
-            x = q;
-            dx = d;
-          }
-        }
-      }
-    }
+    const auto [x, dx] = deepest_near(best->point, best->distance, h);
     region.deepest_point = x;
     region.cusp_height = dx - r;
     region.samples = std::move(samples[k]);
+    report.residual_area += region.area;
+    report.max_cusp_height = std::max(report.max_cusp_height, region.cusp_height);
+    report.regions.push_back(std::move(region));
+  }
+  // Regions found between the nodes (certification above): finds in cells
+  // that share a node are one region, outlined and integrated on a local
+  // grid of exact values of f over its cells and one cell around, spacing
+  // min(h/8, the smallest quadtree square / 2), at most kLocalGridSide
+  // nodes a side.
+  std::vector<uint32_t> group(finds.size());
+  for (uint32_t k = 0; k < finds.size(); ++k) group[k] = k;
+  auto root = [&group](uint32_t k) {
+    while (group[k] != k) k = group[k] = group[group[k]];
+    return k;
+  };
+  {
+    std::vector<uint32_t> by_cell(finds.size());
+    for (uint32_t k = 0; k < finds.size(); ++k) by_cell[k] = k;
+    auto cell_less = [&finds](uint32_t a, uint32_t b) {
+      return finds[a].cj < finds[b].cj || (finds[a].cj == finds[b].cj && finds[a].ci < finds[b].ci);
+    };
+    std::sort(by_cell.begin(), by_cell.end(), cell_less);
+    for (uint32_t k = 0; k < finds.size(); ++k) {
+      for (int64_t dj = -1; dj <= 1; ++dj) {
+        for (int64_t di = -1; di <= 1; ++di) {
+          RefinedFind probe;
+          probe.ci = finds[k].ci + di;
+          probe.cj = finds[k].cj + dj;
+          const auto it = std::lower_bound(
+              by_cell.begin(), by_cell.end(), probe, [&finds](uint32_t a, const RefinedFind& b) {
+                return finds[a].cj < b.cj || (finds[a].cj == b.cj && finds[a].ci < b.ci);
+              });
+          if (it == by_cell.end() || finds[*it].ci != probe.ci || finds[*it].cj != probe.cj) {
+            continue;
+          }
+          group[root(k)] = root(*it);
+        }
+      }
+    }
+  }
+  std::vector<std::vector<uint32_t>> members(finds.size());
+  for (uint32_t k = 0; k < finds.size(); ++k) members[root(k)].push_back(k);
+  for (const std::vector<uint32_t>& member : members) {
+    if (member.empty()) continue;
+    ResidualRegion region;
+    region.refined = true;
+    int64_t i0 = gw, i1 = 0, j0 = gh, j1 = 0;
+    double smallest = h;
+    const RefinedFind* best = &finds[member.front()];
+    for (uint32_t k : member) {
+      const RefinedFind& fd = finds[k];
+      i0 = std::min(i0, fd.ci);
+      i1 = std::max(i1, fd.ci + 1);
+      j0 = std::min(j0, fd.cj);
+      j1 = std::max(j1, fd.cj + 1);
+      smallest = std::min(smallest, fd.size);
+      if (fd.distance > best->distance) best = &fd;
+      region.samples.push_back({fd.point, fd.distance});
+    }
+    i0 = std::max<int64_t>(i0 - 1, 0);
+    j0 = std::max<int64_t>(j0 - 1, 0);
+    i1 = std::min(i1 + 1, gw - 1);
+    j1 = std::min(j1 + 1, gh - 1);
+    const Vec2 lo = grid.Position(static_cast<uint32_t>(i0), static_cast<uint32_t>(j0));
+    const double extent = h * static_cast<double>(std::max(i1 - i0, j1 - j0));
+    Grid local;
+    local.origin = lo;
+    local.h = std::max(std::min(h / 8.0, smallest / 2.0), extent / (kLocalGridSide - 1));
+    local.width = static_cast<uint32_t>(std::ceil(h * (i1 - i0) / local.h)) + 1;
+    local.height = static_cast<uint32_t>(std::ceil(h * (j1 - j0) / local.h)) + 1;
+    std::vector<double> local_f(local.node_count());
+    for (uint32_t j = 0; j < local.height; ++j) {
+      for (uint32_t i = 0; i < local.width; ++i) {
+        const Vec2 q = local.Position(i, j);
+        const double d = exact_distance(q);
+        double v = d - reach;
+        if (v > 0.0) v = std::min(v, boundary.SignedDistance(q) - w);
+        local_f[local.Index(i, j)] = v;
+        if (v > 0.0) region.samples.push_back({q, d});
+      }
+    }
+    for (uint32_t j = 0; j + 1 < local.height; ++j) {
+      for (uint32_t i = 0; i + 1 < local.width; ++i) {
+        const Vec2 p00 = local.Position(i, j), p10 = local.Position(i + 1, j),
+                   p01 = local.Position(i, j + 1), p11 = local.Position(i + 1, j + 1);
+        const double v00 = local_f[local.Index(i, j)], v10 = local_f[local.Index(i + 1, j)],
+                     v01 = local_f[local.Index(i, j + 1)], v11 = local_f[local.Index(i + 1, j + 1)];
+        region.area += PositiveTriangleArea(p00, p10, p11, v00, v10, v11);
+        region.area += PositiveTriangleArea(p00, p11, p01, v00, v11, v01);
+      }
+    }
+    std::vector<ContourLoop> loops =
+        TraceContours(local, local_f, std::numeric_limits<double>::min(), nullptr);
+    std::stable_sort(loops.begin(), loops.end(), [](const ContourLoop& a, const ContourLoop& b) {
+      return a.signed_area > b.signed_area;
+    });
+    for (const ContourLoop& loop : loops) region.outline.push_back(LoopPoints(loop));
+    if (region.outline.empty()) {
+      // Thinner than the local grid: the quadtree square of the deepest find.
+      const double a = 0.5 * best->size;
+      const Vec2 c = best->point;
+      region.outline.push_back(
+          {{c.x - a, c.y - a}, {c.x + a, c.y - a}, {c.x + a, c.y + a}, {c.x - a, c.y + a}});
+    }
+    for (const std::vector<Vec2>& ring : region.outline) {
+      for (Vec2 p : ring) region.bounds.Extend(p);
+    }
+    ResidualSample deepest = region.samples.front();
+    for (const ResidualSample& sample : region.samples) {
+      if (sample.distance > deepest.distance) deepest = sample;
+    }
+    const auto [x, dx] = deepest_near(deepest.point, deepest.distance, std::min(local.h, h));
+    region.deepest_point = x;
+    region.cusp_height = dx - r;
     report.residual_area += region.area;
     report.max_cusp_height = std::max(report.max_cusp_height, region.cusp_height);
     report.regions.push_back(std::move(region));

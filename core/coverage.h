@@ -45,15 +45,48 @@
 //    outline, acute corners of the outline included (marching squares alone
 //    cuts them: ~10% of a small cusp's area at h = R/16).
 //  - Cusp: the largest d_P - R over a region's nodes, refined around the best
-//    node by three 9x9 patterns of exact evaluations (spacing h/4, h/16,
-//    h/64), so it is within about h/64 of the region's true maximum.
-// What the grid can miss: a residual point p with margin
-// e = d_P(p) - R - tol > h·sqrt(2)/2 always lies in a reported region (d_P
-// and phi are 1-Lipschitz, so the disc of radius e about p is residual and
-// holds a node); slivers thinner than that may go unreported.
+//    node by 9x9 patterns of exact evaluations (spacing h/4, h/16, h/64,
+//    each repeated from its best point while it improves, at most 8 times),
+//    so it is within about h/64 of the region's true maximum. A refined
+//    region (below) starts from its deepest sample at its local spacing; a
+//    ridge thinner than that spacing may keep the search below the region's
+//    maximum, so its cusp is an exact value attained in it, not always the
+//    largest.
+//  - Certification between the nodes (docs/design/certified_topology.md,
+//    §1): f is 1-Lipschitz, so a square of side s whose centre value f(c)
+//    satisfies f(c) + s/sqrt(2) <= eps holds no point with f > eps. Every
+//    grid cell that its corners' values (upper bounds of f) cannot clear
+//    that way, and that has no corner next to a residual node, is refined
+//    by a quadtree of exact evaluations (centre values, four children)
+//    until each square is cleared or holds an exact point with f > 0. The
+//    squares stop at side eps·sqrt(2), where a centre with f <= 0 clears
+//    them, so the depth is at most log2(h / (eps·sqrt(2))) + 1. Finds in
+//    cells that share a node make one region (ResidualRegion::refined),
+//    outlined and integrated on a local grid of exact values (spacing
+//    min(h/8, half the smallest quadtree square), at most 64 nodes a side).
+//
+// Guarantee. Let t = CertifiedThickness(tol, h) (tol itself unless tol <
+// h/1024 or tol > h·sqrt(2)) and eps = t/2. If a residual region holds a
+// disc of diameter > t (its "thickness" exceeds t), its centre c has
+// f(c) > eps (phi - W and d_P - R - tol are distances to the complements of
+// their sets, offset; docs/design/certified_topology.md), and then the grid
+// cell containing c either lies within 3 cells of a residual node (it is
+// part of that node's region, whose area integrates it; c is within
+// 4·sqrt(2)·h of a reported sample) or its quadtree found a residual point.
+// So a report with no region means: no uncut material thicker than t, i.e.
+// every point where the tool can reach has d_P <= R + tol + t/2. Thinner
+// residual (f <= eps everywhere) may go unreported. A separate residual
+// piece within 3 cells of a grid region counts with that region; clearing
+// the region cuts within R of its samples and the next check sees the rest.
+// A refined region thinner than its local grid's spacing (see above;
+// coarser than h/8 for regions longer than about 8 cells) may show no
+// local node: its outline is then the quadtree square of its deepest find
+// and its area an underestimate (its samples and cusp are still exact).
 //
 // Cost: two marches of the coverage grid (17 bytes per node each, plus 9 for
-// f), one exact query per candidate node and 49 per outline cell.
+// f), one exact query per candidate node and 49 per outline cell, plus the
+// quadtree: about 2 evaluations per level of depth per unit of length
+// (in cells) of the set where -h/sqrt(2) < f <= 0 away from the residual.
 
 #ifndef POCKETING_CORE_COVERAGE_H_
 #define POCKETING_CORE_COVERAGE_H_
@@ -146,8 +179,13 @@ struct ResidualRegion {
   // deepest_point.
   double cusp_height = 0.0;
   Vec2 deepest_point;
-  // samples are the region's residual grid nodes (at least one).
+  // samples are the region's residual grid nodes (at least one); for a
+  // refined region, its quadtree finds and the residual nodes of its local
+  // grid (exact points, d_P > R + tol).
   std::vector<ResidualSample> samples;
+  // refined is set for a region no grid node lies in, found by the
+  // certification between the nodes (see Guarantee above).
+  bool refined = false;
 };
 
 // CoverageReport is what a toolpath leaves.
@@ -163,7 +201,19 @@ struct CoverageReport {
   // remeasured_nodes counts the nodes whose marched distance was checked
   // exactly (marched value > R + tol).
   uint64_t remeasured_nodes = 0;
+  // certified_thickness is t of the Guarantee above: no residual region
+  // thicker than t goes unreported.
+  double certified_thickness = 0.0;
+  // refined_cells counts the grid cells the certification refined, and
+  // refinement_evaluations the exact evaluations it made.
+  uint64_t refined_cells = 0;
+  uint64_t refinement_evaluations = 0;
 };
+
+// CertifiedThickness returns the thickness t below which a residual region
+// may go unreported on a coverage grid of spacing h with tolerance
+// `tolerance`: min(max(tolerance, h/1024), h·sqrt(2)) (see Guarantee above).
+double CertifiedThickness(double tolerance, double h);
 
 // ComputeCoverage returns the residual of `toolpath` (the features of every
 // tool-centre path, AppendPathFeatures) in the pocket of `field` (solved).

@@ -27,6 +27,11 @@ PACKAGES=(
   # Benchmark peers and plots (not linked into what ships).
   libpolyclipping-dev python3 python3-numpy python3-scikit-fmm python3-skimage
   python3-matplotlib python3-grpcio python3-yaml
+  # Drawing corpus tests: ezdxf writes DXF as another program would, shapely
+  # (GEOS) checks the toolpaths independently of our readers; librecad-data's
+  # part library (GPL, read by the test only) holds DXF files another CAD
+  # program wrote. python3-grpc-tools: the README's Python quick start.
+  python3-ezdxf python3-shapely librecad-data python3-grpc-tools
   # Output checks.
   libxml2-utils librsvg2-bin
   # Container image build and test (ccache: the image build's compile cache;
@@ -42,7 +47,8 @@ TEST_ONLY_PACKAGES=(
   clang clang-format libclang-rt-14-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev libdime-dev
   libpolyclipping-dev python3 python3-numpy python3-scikit-fmm python3-skimage
-  python3-matplotlib python3-grpcio python3-yaml
+  python3-matplotlib python3-grpcio python3-yaml python3-ezdxf python3-shapely librecad-data
+  python3-grpc-tools
   libxml2-utils librsvg2-bin
   podman buildah debootstrap iproute2
   procps time

@@ -9,7 +9,7 @@ jobs=$(nproc)
 scripts/install-deps.sh
 
 build="$root/build/test"
-cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo
+cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPOCKETING_WERROR=ON
 ninja -C "$build" -j "$jobs"
 ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 600
 # ---- Stage: the container image. docker/test-image.sh builds docker/Dockerfile
@@ -24,7 +24,7 @@ docker/test-image.sh --pocket "$build/client/pocket"
 # under build/, compiled with clang 14, and builds only the targets it runs.
 # Budget: these three stages together about 12 minutes on 2 cores from a cold
 # cache. Each stage prints how long it took.
-san_cmake=(-G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++
+san_cmake=(-G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ -DPOCKETING_WERROR=ON
   -DPOCKETING_BUILD_BENCH=OFF)
 if command -v ccache >/dev/null; then
   san_cmake+=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
@@ -45,7 +45,8 @@ asan_tests=(geometry_test pocket_test initialization_test fast_marcher_test cont
   pocketing_service_test pocketd_process_test
   curves_test loop_assembly_test json_input_test dxf_input_test svg_input_test svg_output_test
   gcode_output_test jsonl_output_test examples_test pocket_cli_test pocketing_client_test
-  bad_input_test fault_test request_fuzz_replay)
+  bad_input_test bad_drawing_test fault_test request_fuzz_replay dxf_fuzz_replay svg_fuzz_replay
+  pocket)  # pocket: tests/drawings' drawing_corpus_test (label client) runs it
 ninja -C "$asan" -j "$jobs" "${asan_tests[@]}"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=1 \
   LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp" \
@@ -83,18 +84,26 @@ stage_took TSan "$start"
 # ---- End of the TSan stage.
 
 # ---- Stage: fuzzing. tests/fuzz/request_fuzzer (libFuzzer, ASan, UBSan)
-# for 60 s from the committed seed corpus; any crash, leak, timeout (10 s per
-# input) or memory blow-up (2 GiB) fails the stage and leaves the input in
-# build/fuzz/artifacts/: copy it into tests/fuzz/regressions/ and fix it.
+# for 60 s from the committed seed corpus, then the drawing readers'
+# dxf_fuzzer and svg_fuzzer for 45 s each from corpus_dxf/ and corpus_svg/;
+# any crash, leak, timeout (10 s per input) or memory blow-up (2 GiB) fails
+# the stage and leaves the input in build/fuzz/artifacts*/: copy it into
+# tests/fuzz/regressions*/ and fix it.
 start=$SECONDS
 fuzz="$root/build/fuzz"
 echo "test.sh: fuzz stage: $fuzz"
 cmake -S "$root" -B "$fuzz" "${san_cmake[@]}" -DPOCKETING_FUZZ=ON -DPOCKETING_BUILD_TESTS=OFF
-ninja -C "$fuzz" -j "$jobs" request_fuzzer
+ninja -C "$fuzz" -j "$jobs" request_fuzzer dxf_fuzzer svg_fuzzer
 mkdir -p "$fuzz/artifacts" "$fuzz/corpus"
 "$fuzz/tests/fuzz/request_fuzzer" -max_total_time=60 -timeout=10 -rss_limit_mb=2048 \
   -max_len=65536 -print_final_stats=1 -artifact_prefix="$fuzz/artifacts/" \
   "$fuzz/corpus" "$root/tests/fuzz/corpus"
+for reader in dxf svg; do
+  mkdir -p "$fuzz/artifacts_$reader" "$fuzz/corpus_$reader"
+  "$fuzz/tests/fuzz/${reader}_fuzzer" -max_total_time=45 -timeout=10 -rss_limit_mb=2048 \
+    -max_len=65536 -print_final_stats=1 -artifact_prefix="$fuzz/artifacts_$reader/" \
+    "$fuzz/corpus_$reader" "$root/tests/fuzz/corpus_$reader"
+done
 stage_took fuzz "$start"
 # ---- End of the fuzzing stage.
 

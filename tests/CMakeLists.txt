@@ -2,6 +2,7 @@
 add_subdirectory(core)
 add_subdirectory(server)
 add_subdirectory(client)
+add_subdirectory(drawings)
 add_subdirectory(integration)
 add_subdirectory(reliability)
 add_subdirectory(load)

@@ -8,7 +8,10 @@
 #include <numbers>
 #include <sstream>
 
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
 #include "client/internal/curves.h"
 #include "client/json_input.h"
 #include "gmock/gmock.h"
@@ -32,6 +35,7 @@ using internal::EndPoint;
 using internal::StartPoint;
 using internal::ToVec2;
 using ::testing::HasSubstr;
+using ::testing::Not;
 using testing::SamplePoints;
 constexpr double kPi = std::numbers::pi;
 
@@ -58,8 +62,9 @@ class Groups {
   std::ostringstream text_;
 };
 
-// Drawing wraps entities into a DXF with an optional $INSUNITS header.
-std::string Drawing(const Groups& entities, int insunits = -1) {
+// Drawing wraps entities into a DXF with an optional $INSUNITS header and
+// an optional BLOCKS section.
+std::string Drawing(const Groups& entities, int insunits = -1, const Groups& blocks = Groups()) {
   Groups g;
   if (insunits >= 0)
     g.G(0, "SECTION")
@@ -67,7 +72,9 @@ std::string Drawing(const Groups& entities, int insunits = -1) {
         .G(9, "$INSUNITS")
         .G(70, std::to_string(insunits))
         .G(0, "ENDSEC");
-  return g.str() + "0\nSECTION\n2\nENTITIES\n" + entities.str() + "0\nENDSEC\n0\nEOF\n";
+  std::string text = g.str();
+  if (!blocks.str().empty()) text += "0\nSECTION\n2\nBLOCKS\n" + blocks.str() + "0\nENDSEC\n";
+  return text + "0\nSECTION\n2\nENTITIES\n" + entities.str() + "0\nENDSEC\n0\nEOF\n";
 }
 
 // LineOf returns the 1-based line of the group code whose value line is the
@@ -212,7 +219,9 @@ TEST(DxfInputTest, OldStylePolylineWithVertices) {
   Groups g;
   g.G(0, "POLYLINE").G(8, "0").G(66, "1").G(70, "1").G(10, 0.0).G(20, 0.0).G(30, 0.0);
   g.G(0, "VERTEX").G(8, "0").G(10, 0.0).G(20, 0.0);
-  g.G(0, "VERTEX").G(8, "0").G(10, 10.0).G(20, 0.0).G(42, -0.5);
+  // Bulging outwards (counter-clockwise): a bulge that crossed the closing
+  // diagonal would make the loop cross itself.
+  g.G(0, "VERTEX").G(8, "0").G(10, 10.0).G(20, 0.0).G(42, 0.5);
   g.G(0, "VERTEX").G(8, "0").G(10, 10.0).G(20, 10.0);
   g.G(0, "SEQEND").G(8, "0");
   absl::StatusOr<ImportedDrawing> r = Parse(Drawing(g));
@@ -221,7 +230,7 @@ TEST(DxfInputTest, OldStylePolylineWithVertices) {
   ASSERT_EQ(p.points_size(), 4);
   EXPECT_EQ(ToVec2(p.points(2)), (Vec2{10, 10}));
   ASSERT_EQ(p.bulges_size(), 3);
-  EXPECT_EQ(p.bulges(1), -0.5);
+  EXPECT_EQ(p.bulges(1), 0.5);
 }
 
 TEST(DxfInputTest, PolylineWithoutSeqendIsTruncated) {
@@ -433,16 +442,27 @@ TEST(DxfInputTest, LayerFilterAndPaperSpaceAndIgnoredEntities) {
   g.G(0, "CIRCLE").G(8, "A").G(10, 0.0).G(20, 0.0).G(40, 1.0);
   g.G(0, "CIRCLE").G(8, "B").G(10, 5.0).G(20, 0.0).G(40, 2.0);
   g.G(0, "CIRCLE").G(8, "B").G(67, "1").G(10, 9.0).G(20, 0.0).G(40, 3.0);
-  g.G(0, "INSERT").G(8, "B").G(2, "BOLT").G(10, 0.0).G(20, 0.0);
+  g.G(0, "TEXT").G(8, "B").G(1, "note");
+  // The block's circle is on layer A: filtered out although the INSERT is
+  // on layer B.
+  g.G(0, "INSERT").G(8, "B").G(2, "BOLT").G(10, 20.0).G(20, 0.0);
+  Groups blocks;
+  blocks.G(0, "BLOCK").G(8, "0").G(2, "BOLT").G(70, "0").G(10, 0.0).G(20, 0.0);
+  blocks.G(0, "CIRCLE").G(8, "A").G(10, 0.0).G(20, 0.0).G(40, 1.0);
+  blocks.G(0, "ENDBLK");
   DrawingOptions options;
   options.layers = {"B"};
-  absl::StatusOr<ImportedDrawing> r = Parse(Drawing(g), options);
+  absl::StatusOr<ImportedDrawing> r = Parse(Drawing(g, -1, blocks), options);
   ASSERT_TRUE(r.ok()) << r.status();
   ASSERT_EQ(r->pockets.size(), 1u);
   EXPECT_EQ(r->pockets[0].boundary().segments(0).arc().radius(), 2);
   ASSERT_EQ(r->warnings.size(), 2u);
-  EXPECT_THAT(r->warnings[0], HasSubstr("1 INSERT"));
+  EXPECT_THAT(r->warnings[0], HasSubstr("1 TEXT"));
   EXPECT_THAT(r->warnings[1], HasSubstr("1 paper-space"));
+  // Without the filter: the circles on A and B and the block's at (20, 0).
+  r = Parse(Drawing(g, -1, blocks));
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->pockets.size(), 3u);
 }
 
 TEST(DxfInputTest, TruncatedFileIsReported) {
@@ -485,9 +505,11 @@ TEST(DxfInputTest, NoClosedLoopAndOtherErrors) {
   ASSERT_FALSE(r.ok());
   EXPECT_THAT(Message(r), HasSubstr("no curves"));
 
-  r = Parse(std::string("AutoCAD Binary DXF\r\n\x1a", 22));
+  // Binary DXF is read (see BinaryDxfReadsLikeAscii); a damaged sentinel is
+  // refused.
+  r = Parse(std::string("AutoCAD Binary DXF\n\x1a\0", 21));
   ASSERT_FALSE(r.ok());
-  EXPECT_THAT(Message(r), HasSubstr("binary DXF"));
+  EXPECT_THAT(Message(r), HasSubstr("binary DXF with a damaged sentinel"));
 
   const std::string bad = Drawing(Groups().G(0, "CIRCLE").G(10, "abc").G(20, 0.0).G(40, 1.0));
   r = Parse(bad);
@@ -511,6 +533,617 @@ TEST(DxfInputTest, NoClosedLoopAndOtherErrors) {
   r = Parse("hello\nworld\n");
   ASSERT_FALSE(r.ok());
   EXPECT_THAT(Message(r), HasSubstr("line 1: expected a group code"));
+}
+
+// ---- Blocks (INSERT, MINSERT) ----
+
+// Block appends "0 BLOCK" ... to g; EndBlock closes it.
+Groups& Block(Groups& g, const std::string& name, Vec2 base = {0, 0}) {
+  return g.G(0, "BLOCK").G(8, "0").G(2, name).G(70, "0").G(10, base.x).G(20, base.y).G(30, 0.0);
+}
+Groups& EndBlock(Groups& g) { return g.G(0, "ENDBLK").G(8, "0"); }
+
+// InsertOptions are an INSERT's optional groups.
+struct InsertOptions {
+  Vec2 scale{1, 1};
+  double rotation = 0;
+  std::string layer = "0";
+  std::string handle;
+  int columns = 0, rows = 0;  // 0: not written
+  double column_spacing = 0, row_spacing = 0;
+
+  InsertOptions& Scale(Vec2 s) { return scale = s, *this; }
+  InsertOptions& Rotation(double r) { return rotation = r, *this; }
+  InsertOptions& Layer(const std::string& l) { return layer = l, *this; }
+  InsertOptions& Handle(const std::string& h) { return handle = h, *this; }
+  InsertOptions& Grid(int c, int r, double dc, double dr) {
+    columns = c, rows = r, column_spacing = dc, row_spacing = dr;
+    return *this;
+  }
+};
+
+Groups& Insert(Groups& g, const std::string& block, Vec2 at,
+               const InsertOptions& o = InsertOptions()) {
+  g.G(0, "INSERT");
+  if (!o.handle.empty()) g.G(5, o.handle);
+  g.G(8, o.layer).G(2, block).G(10, at.x).G(20, at.y).G(30, 0.0);
+  if (o.scale.x != 1) g.G(41, o.scale.x);
+  if (o.scale.y != 1) g.G(42, o.scale.y);
+  if (o.rotation != 0) g.G(50, o.rotation);
+  if (o.columns > 0) g.G(70, std::to_string(o.columns)).G(44, o.column_spacing);
+  if (o.rows > 0) g.G(71, std::to_string(o.rows)).G(45, o.row_spacing);
+  return g;
+}
+
+// Plate appends the rectangle (0, 0)..(w, h) as four LINEs.
+Groups& Plate(Groups& g, double w = 100, double h = 60) {
+  return g.Line({0, 0}, {w, 0}).Line({w, 0}, {w, h}).Line({w, h}, {0, h}).Line({0, h}, {0, 0});
+}
+
+// Extent is a loop's bounding box as centre and half sizes: for a circle its
+// centre and (radius, radius), for an ellipse with axes along x and y its
+// centre and semi-axes.
+struct Extent {
+  Vec2 centre;
+  Vec2 half;
+};
+
+std::vector<Extent> IslandExtents(const ImportedDrawing& d, size_t pocket = 0) {
+  std::vector<Extent> out;
+  if (pocket >= d.pockets.size()) return out;
+  for (const v1::Loop& loop : d.pockets[pocket].islands()) {
+    const Box b = internal::PolygonBox(internal::FlattenLoop(loop, 1e-7));
+    out.push_back({(b.min + b.max) / 2.0, (b.max - b.min) / 2.0});
+  }
+  return out;
+}
+
+// CountNear counts the extents within 1e-5 of centre c and half sizes h.
+int CountNear(const std::vector<Extent>& extents, Vec2 c, Vec2 h) {
+  int n = 0;
+  for (const Extent& e : extents) n += Distance(e.centre, c) < 1e-5 && Distance(e.half, h) < 1e-5;
+  return n;
+}
+
+// SourceOfIsland returns the source of the first segment of island i.
+std::string SourceOfIsland(const ImportedDrawing& d, int i) {
+  return d.segment_sources.at(0).at(1 + i).at(0);
+}
+
+TEST(DxfInputTest, InsertedCircleIsAnIslandAtTheInsertionPoint) {
+  Groups blocks;
+  Block(blocks, "HOLE").G(0, "CIRCLE").G(5, "2A").G(8, "0").G(10, 0.0).G(20, 0.0).G(40, 3.0);
+  EndBlock(blocks);
+  Groups g;
+  Plate(g);
+  Insert(g, "HOLE", {20, 30}, InsertOptions().Layer("HOLES").Handle("3F"));
+  const std::string text = Drawing(g, -1, blocks);
+  absl::StatusOr<ImportedDrawing> r = Parse(text);
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->pockets.size(), 1u);
+  ASSERT_EQ(r->pockets[0].islands_size(), 1);
+  const v1::Segment& s = r->pockets[0].islands(0).segments(0);
+  ASSERT_TRUE(s.has_arc());
+  EXPECT_EQ(ToVec2(s.arc().center()), (Vec2{20, 30}));
+  EXPECT_EQ(s.arc().radius(), 3);
+  EXPECT_EQ(SourceOfIsland(*r, 0),
+            absl::StrFormat("CIRCLE at line %d (handle 2A, layer 0) of block \"HOLE\", placed by "
+                            "INSERT at line %d (handle 3F, layer HOLES)",
+                            LineOf(text, "CIRCLE"), LineOf(text, "INSERT")));
+  // The INSERT is expanded, not listed as ignored.
+  for (const std::string& w : r->warnings) EXPECT_THAT(w, Not(HasSubstr("INSERT")));
+}
+
+TEST(DxfInputTest, InsertAppliesBasePointScaleAndRotation) {
+  // Circle at (5, 0) radius 1 in a block with base point (1, 0); inserted
+  // at (50, 30), scale 2, rotation 90: centre (50, 30) + R90 (2 (4, 0)) =
+  // (50, 38), radius 2 (exact: a quarter turn is exact).
+  Groups blocks;
+  Block(blocks, "H", {1, 0}).Circle({5, 0}, 1);
+  EndBlock(blocks);
+  Groups g;
+  Plate(g);
+  Insert(g, "H", {50, 30}, InsertOptions().Scale(Vec2{2, 2}).Rotation(90));
+  absl::StatusOr<ImportedDrawing> r = Parse(Drawing(g, -1, blocks));
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->pockets[0].islands_size(), 1);
+  const v1::Arc& a = r->pockets[0].islands(0).segments(0).arc();
+  EXPECT_EQ(ToVec2(a.center()), (Vec2{50, 38}));
+  EXPECT_EQ(a.radius(), 2);
+  // Rotation 30 degrees: centre (50, 30) + 2·4·(cos 30, sin 30).
+  Groups g30;
+  Plate(g30);
+  Insert(g30, "H", {50, 30}, InsertOptions().Scale(Vec2{2, 2}).Rotation(30));
+  r = Parse(Drawing(g30, -1, blocks));
+  ASSERT_TRUE(r.ok()) << r.status();
+  const v1::Arc& a30 = r->pockets[0].islands(0).segments(0).arc();
+  EXPECT_VEC_NEAR(ToVec2(a30.center()), (Vec2{50 + 8 * std::cos(kPi / 6), 30 + 4}), 1e-12);
+  EXPECT_NEAR(a30.radius(), 2, 1e-15);
+}
+
+// QuarterDisk is a block "Q": the quarter disk of radius 5 in the first
+// quadrant (ARC 0..90 and two LINEs), which no axis mirror maps to itself.
+Groups QuarterDisk() {
+  Groups blocks;
+  Block(blocks, "Q").Arc({0, 0}, 5, 0, 90).Line({0, 5}, {0, 0}).Line({0, 0}, {5, 0});
+  EndBlock(blocks);
+  return blocks;
+}
+
+TEST(DxfInputTest, NegativeScaleMirrorsTheBlock) {
+  const Groups blocks = QuarterDisk();
+  Groups g;
+  Plate(g);
+  Insert(g, "Q", {50, 30}, InsertOptions().Scale(Vec2{-1, 1}));
+  absl::StatusOr<ImportedDrawing> r = Parse(Drawing(g, -1, blocks));
+  ASSERT_TRUE(r.ok()) << r.status();
+  std::vector<Extent> e = IslandExtents(*r);
+  ASSERT_EQ(e.size(), 1u);
+  // Mirrored into the second quadrant of (50, 30): x 45..50, y 30..35.
+  EXPECT_EQ(CountNear(e, {47.5, 32.5}, {2.5, 2.5}), 1);
+  // The arc stays a circular arc of radius 5 about the corner.
+  bool found = false;
+  for (const v1::Segment& s : r->pockets[0].islands(0).segments()) {
+    if (!s.has_arc()) continue;
+    found = true;
+    EXPECT_VEC_NEAR(ToVec2(s.arc().center()), (Vec2{50, 30}), 1e-12);
+    for (Vec2 p : SamplePoints(s, 20)) EXPECT_LE(p.x, 50 + 1e-12);
+  }
+  EXPECT_TRUE(found);
+  // An INSERT with extrusion (0, 0, -1) mirrors x as well.
+  Groups ocs;
+  Plate(ocs);
+  Insert(ocs, "Q", {-50, 30}).G(210, 0.0).G(220, 0.0).G(230, -1.0);
+  r = Parse(Drawing(ocs, -1, blocks));
+  ASSERT_TRUE(r.ok()) << r.status();
+  e = IslandExtents(*r);
+  EXPECT_EQ(CountNear(e, {47.5, 32.5}, {2.5, 2.5}), 1);
+}
+
+TEST(DxfInputTest, NonUniformScaleMakesCirclesExactEllipses) {
+  Groups blocks;
+  Block(blocks, "H").Circle({0, 0}, 1);
+  EndBlock(blocks);
+  Groups g;
+  Plate(g);
+  Insert(g, "H", {50, 30}, InsertOptions().Scale(Vec2{3, 2}));
+  absl::StatusOr<ImportedDrawing> r = Parse(Drawing(g, -1, blocks));
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->pockets[0].islands_size(), 1);
+  int samples = 0;
+  for (const v1::Segment& s : r->pockets[0].islands(0).segments()) {
+    EXPECT_TRUE(s.has_nurbs());
+    for (Vec2 p : SamplePoints(s, 50)) {
+      const double x = (p.x - 50) / 3, y = (p.y - 30) / 2;
+      EXPECT_NEAR(x * x + y * y, 1.0, 1e-13);
+      ++samples;
+    }
+  }
+  EXPECT_GT(samples, 0);
+  EXPECT_EQ(CountNear(IslandExtents(*r), {50, 30}, {3, 2}), 1);
+}
+
+TEST(DxfInputTest, MinsertGridPlacesOneCopyPerCell) {
+  Groups blocks;
+  Block(blocks, "H").Circle({0, 0}, 1);
+  EndBlock(blocks);
+  // 3 columns x 2 rows, spacing 10 and 15, from (20, 10).
+  Groups g;
+  Plate(g);
+  Insert(g, "H", {20, 10}, InsertOptions().Grid(3, 2, 10, 15));
+  absl::StatusOr<ImportedDrawing> r = Parse(Drawing(g, -1, blocks));
+  ASSERT_TRUE(r.ok()) << r.status();
+  std::vector<Extent> e = IslandExtents(*r);
+  ASSERT_EQ(e.size(), 6u);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 2; ++j) EXPECT_EQ(CountNear(e, {20.0 + 10 * i, 10.0 + 15 * j}, {1, 1}), 1);
+  }
+  // Rotated 90 degrees and scaled 2: the grid turns with the block but its
+  // spacing is not scaled; centres (50 - 15 j, 10 + 10 i), radius 2.
+  Groups rg;
+  Plate(rg);
+  Insert(rg, "H", {50, 10}, InsertOptions().Scale(Vec2{2, 2}).Rotation(90).Grid(3, 2, 10, 15));
+  r = Parse(Drawing(rg, -1, blocks));
+  ASSERT_TRUE(r.ok()) << r.status();
+  e = IslandExtents(*r);
+  ASSERT_EQ(e.size(), 6u);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 2; ++j) EXPECT_EQ(CountNear(e, {50.0 - 15 * j, 10.0 + 10 * i}, {2, 2}), 1);
+  }
+  EXPECT_THAT(SourceOfIsland(*r, 0), HasSubstr("[column "));
+  // A zero spacing would stack copies: one is placed.
+  Groups zero;
+  Plate(zero);
+  Insert(zero, "H", {20, 10}, InsertOptions().Grid(4, 1, 0, 0));
+  r = Parse(Drawing(zero, -1, blocks));
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->pockets[0].islands_size(), 1);
+}
+
+TEST(DxfInputTest, NestedBlocksCompose) {
+  // ROW: three HOLEs 10 apart; placed twice, the second rotated 180.
+  Groups blocks;
+  Block(blocks, "HOLE").Circle({0, 0}, 1.5);
+  EndBlock(blocks);
+  Block(blocks, "ROW");
+  for (int i = 0; i < 3; ++i) {
+    Insert(blocks, "hole", {10.0 * i, 0},
+           InsertOptions().Handle(absl::StrCat("A", i)));  // any case
+  }
+  EndBlock(blocks);
+  Groups g;
+  Plate(g);
+  Insert(g, "ROW", {20, 15}, InsertOptions().Handle("B1"));
+  Insert(g, "ROW", {80, 45}, InsertOptions().Rotation(180).Handle("B2"));
+  const std::string text = Drawing(g, -1, blocks);
+  absl::StatusOr<ImportedDrawing> r = Parse(text);
+  ASSERT_TRUE(r.ok()) << r.status();
+  std::vector<Extent> e = IslandExtents(*r);
+  ASSERT_EQ(e.size(), 6u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(CountNear(e, {20.0 + 10 * i, 15}, {1.5, 1.5}), 1);
+    EXPECT_EQ(CountNear(e, {80.0 - 10 * i, 45}, {1.5, 1.5}), 1);
+  }
+  bool chain = false;
+  for (int i = 0; i < 6; ++i) {
+    chain = chain ||
+            absl::StrContains(SourceOfIsland(*r, i), "of block \"HOLE\", placed by INSERT at line");
+    if (absl::StrContains(SourceOfIsland(*r, i), "handle B2")) {
+      EXPECT_THAT(SourceOfIsland(*r, i),
+                  ::testing::MatchesRegex("CIRCLE at line [0-9]+ \\(layer 0\\) of block "
+                                          "\"HOLE\", placed by INSERT at line [0-9]+ \\(handle "
+                                          "A[0-2], layer 0\\) of block \"ROW\", placed by "
+                                          "INSERT at line [0-9]+ \\(handle B2, layer 0\\)"));
+    }
+  }
+  EXPECT_TRUE(chain);
+}
+
+TEST(DxfInputTest, LayerZeroInBlocksTakesTheInsertsLayer) {
+  Groups blocks;
+  Block(blocks, "H");
+  blocks.G(0, "CIRCLE").G(8, "0").G(10, -10.0).G(20, 0.0).G(40, 1.0);
+  blocks.G(0, "CIRCLE").G(8, "OTHER").G(10, 10.0).G(20, 0.0).G(40, 1.0);
+  EndBlock(blocks);
+  Groups g;
+  g.G(0, "LWPOLYLINE").G(8, "HOLES").G(90, "4").G(70, "1");
+  g.G(10, 0.0).G(20, 0.0).G(10, 100.0).G(20, 0.0).G(10, 100.0).G(20, 60.0).G(10, 0.0).G(20, 60.0);
+  Insert(g, "H", {50, 30}, InsertOptions().Layer("HOLES"));
+  DrawingOptions options;
+  options.layers = {"HOLES"};
+  absl::StatusOr<ImportedDrawing> r = Parse(Drawing(g, -1, blocks), options);
+  ASSERT_TRUE(r.ok()) << r.status();
+  std::vector<Extent> e = IslandExtents(*r);
+  ASSERT_EQ(e.size(), 1u);
+  EXPECT_EQ(CountNear(e, {40, 30}, {1, 1}), 1);
+  options.layers = {"HOLES", "OTHER"};
+  r = Parse(Drawing(g, -1, blocks), options);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->pockets[0].islands_size(), 2);
+}
+
+TEST(DxfInputTest, RecursiveBlockIsRefusedNamingTheChain) {
+  Groups blocks;
+  Block(blocks, "A").Circle({0, 0}, 1);
+  Insert(blocks, "B", {5, 0}, InsertOptions().Handle("AB"));
+  EndBlock(blocks);
+  Block(blocks, "B");
+  Insert(blocks, "A", {5, 0}, InsertOptions().Handle("BA"));
+  EndBlock(blocks);
+  Groups g;
+  Plate(g);
+  Insert(g, "A", {10, 10}, InsertOptions().Handle("TOP"));
+  const std::string text = Drawing(g, -1, blocks);
+  absl::StatusOr<ImportedDrawing> r = Parse(text);
+  ASSERT_FALSE(r.ok());
+  const std::string m = Message(r);
+  EXPECT_THAT(m, HasSubstr("contains itself"));
+  EXPECT_THAT(m, HasSubstr("block chain \"A\" -> \"B\" -> \"A\""));
+  EXPECT_THAT(m, HasSubstr("(handle BA, layer 0) of block \"B\", placed by INSERT"));
+  EXPECT_THAT(m,
+              HasSubstr(absl::StrFormat("INSERT at line %d (handle TOP", LineOf(text, "TOP") - 2)));
+
+  // A chain of 40 distinct blocks is refused at depth 32.
+  Groups deep;
+  for (int i = 0; i < 40; ++i) {
+    Block(deep, absl::StrCat("L", i)).Circle({0, 0}, 0.5);
+    if (i + 1 < 40) Insert(deep, absl::StrCat("L", i + 1), {1, 0});
+    EndBlock(deep);
+  }
+  Groups top;
+  Plate(top);
+  Insert(top, "L0", {1, 1});
+  r = Parse(Drawing(top, -1, deep));
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(Message(r), HasSubstr("nested deeper than 32 blocks"));
+}
+
+TEST(DxfInputTest, InsertOfAMissingBlockIsAnError) {
+  Groups blocks;
+  Block(blocks, "HOLE").Circle({0, 0}, 1);
+  EndBlock(blocks);
+  Groups g;
+  Plate(g);
+  Insert(g, "BOLT", {10, 10}, InsertOptions().Handle("7C"));
+  const std::string text = Drawing(g, -1, blocks);
+  absl::StatusOr<ImportedDrawing> r = Parse(text);
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(Message(r),
+              HasSubstr(absl::StrFormat("INSERT at line %d (handle 7C, layer 0) places block "
+                                        "\"BOLT\", which the BLOCKS section does not define",
+                                        LineOf(text, "INSERT"))));
+}
+
+TEST(DxfInputTest, ExpansionIsBounded) {
+  // A 1000 x 1000 grid of a block holding only TEXT: 10^6 placements.
+  Groups blocks;
+  Block(blocks, "T").G(0, "TEXT").G(8, "0").G(1, "x");
+  EndBlock(blocks);
+  Groups g;
+  Plate(g);
+  Insert(g, "T", {1, 1}, InsertOptions().Grid(1000, 1000, 1, 1));
+  absl::StatusOr<ImportedDrawing> r = Parse(Drawing(g, -1, blocks));
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(Message(r), HasSubstr("refusing to expand it"));
+}
+
+TEST(DxfInputTest, AttributesOfInsertsAreSkipped) {
+  Groups blocks;
+  Block(blocks, "H").Circle({0, 0}, 1);
+  blocks.G(0, "ATTDEF").G(8, "0").G(10, 0.0).G(20, 0.0).G(40, 1.0).G(1, "").G(2, "TAG");
+  EndBlock(blocks);
+  Groups g;
+  Plate(g);
+  Insert(g, "H", {20, 20}).G(66, "1");
+  g.G(0, "ATTRIB").G(8, "0").G(10, 20.0).G(20, 20.0).G(40, 1.0).G(1, "M3").G(2, "TAG");
+  g.G(0, "SEQEND").G(8, "0");
+  g.Circle({60, 30}, 2);
+  absl::StatusOr<ImportedDrawing> r = Parse(Drawing(g, -1, blocks));
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->pockets[0].islands_size(), 2);
+  EXPECT_TRUE(r->warnings.empty()) << r->warnings[0];
+}
+
+// ---- Damaged and variant files ----
+
+TEST(DxfInputTest, StrayEndsecInsideHeaderIsTolerated) {
+  // As dxflib-based CAD programs write part library files: an ENDSEC after
+  // $HANDSEED, then more header variables ($INSUNITS among them).
+  const std::string text =
+      "999\ndxflib 2.2.0.0\n  0\nSECTION\n  2\nHEADER\n  9\n$ACADVER\n  1\nAC1015\n"
+      "  9\n$HANDSEED\n  5\nFFFF\n  0\nENDSEC\n  9\n$DIMASZ\n 40\n2.5\n  9\n$INSUNITS\n 70\n1\n"
+      "  0\nENDSEC\n  0\nSECTION\n  2\nENTITIES\n  0\nCIRCLE\n  8\n0\n 10\n1\n 20\n1\n 40\n0.5\n"
+      "  0\nENDSEC\n  0\nEOF\n";
+  absl::StatusOr<ImportedDrawing> r = Parse(text);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->scale, 25.4);  // the $INSUNITS after the stray ENDSEC is read
+  EXPECT_NEAR(r->pockets[0].boundary().segments(0).arc().radius(), 12.7, 1e-12);
+  ASSERT_FALSE(r->warnings.empty());
+  EXPECT_THAT(r->warnings[0], HasSubstr("line 17: groups after the HEADER section's ENDSEC"));
+  // Stray groups after any other section are still an error.
+  const std::string bad =
+      "0\nSECTION\n2\nENTITIES\n0\nCIRCLE\n10\n0\n20\n0\n40\n1\n0\nENDSEC\n"
+      "9\n$X\n0\nEOF\n";
+  r = Parse(bad);
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(Message(r), HasSubstr("line 15: expected \"0 SECTION\" or \"0 EOF\""));
+}
+
+TEST(DxfInputTest, MissingOptionalSectionsAndEofAreTolerated) {
+  // Only ENTITIES, no EOF.
+  absl::StatusOr<ImportedDrawing> r =
+      Parse("0\nSECTION\n2\nENTITIES\n0\nCIRCLE\n8\n0\n10\n0\n20\n0\n40\n2\n0\nENDSEC\n");
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->pockets[0].boundary().segments(0).arc().radius(), 2);
+  EXPECT_TRUE(r->warnings.empty());
+}
+
+TEST(DxfInputTest, EllipseWithRatioAboveOneSwapsItsAxes) {
+  // "Major" axis (0, 2), ratio 2.5: the minor vector 2.5 (N x major) =
+  // (-5, 0) is the longer one: semi-axes 5 along x and 2 along y.
+  absl::StatusOr<ImportedDrawing> r = Parse(Drawing(Ellipse({0, 0}, {0, 2}, 2.5, 0, 2 * kPi)));
+  ASSERT_TRUE(r.ok()) << r.status();
+  const v1::Segment& s = r->pockets[0].boundary().segments(0);
+  for (Vec2 p : SamplePoints(s, 100)) EXPECT_NEAR(p.x * p.x / 25 + p.y * p.y / 4, 1.0, 1e-13);
+  const Box b = internal::PolygonBox(internal::FlattenLoop(r->pockets[0].boundary(), 1e-7));
+  EXPECT_NEAR(b.max.x, 5, 1e-6);
+  EXPECT_NEAR(b.max.y, 2, 1e-6);
+}
+
+TEST(DxfInputTest, CrlfLoneCrAndBlanksReadTheSame) {
+  Groups g;
+  Plate(g);
+  g.Circle({30, 20}, 4);
+  const std::string lf = Drawing(g);
+  std::string crlf, cr, padded;
+  std::istringstream in(lf);
+  for (std::string line; std::getline(in, line);) {
+    crlf += line + "\r\n";
+    cr += line + "\r";
+    padded += "  " + line + " \t\r\n";
+  }
+  absl::StatusOr<ImportedDrawing> base = Parse(lf);
+  ASSERT_TRUE(base.ok()) << base.status();
+  for (const std::string& text : {crlf, cr, padded}) {
+    absl::StatusOr<ImportedDrawing> r = Parse(text);
+    ASSERT_TRUE(r.ok()) << r.status();
+    ASSERT_EQ(r->pockets.size(), 1u);
+    EXPECT_EQ(r->pockets[0].SerializeAsString(), base->pockets[0].SerializeAsString());
+  }
+}
+
+TEST(DxfInputTest, CodePageNamesAreDecodedAndNeverBreakMessages) {
+  // Layer "L\xF6cher" in ANSI_1252 is "Löcher"; --layers in UTF-8 matches it.
+  Groups g;
+  g.G(0, "CIRCLE")
+      .G(5, "1F")
+      .G(8,
+         "L\xF6"
+         "cher")
+      .G(10, 0.0)
+      .G(20, 0.0)
+      .G(40, 2.0);
+  g.G(0, "CIRCLE").G(8, "other").G(10, 10.0).G(20, 0.0).G(40, 1.0);
+  const std::string text =
+      "0\nSECTION\n2\nHEADER\n9\n$ACADVER\n1\nAC1015\n9\n$DWGCODEPAGE\n3\n"
+      "ANSI_1252\n0\nENDSEC\n" +
+      Drawing(g);
+  DrawingOptions options;
+  options.layers = {
+      "L\xC3\xB6"
+      "cher"};
+  absl::StatusOr<ImportedDrawing> r = Parse(text, options);
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->pockets.size(), 1u);
+  EXPECT_EQ(r->pockets[0].boundary().segments(0).arc().radius(), 2);
+  EXPECT_THAT(r->segment_sources[0][0][0], HasSubstr("layer L\xC3\xB6"
+                                                     "cher)"));
+  // A byte no code page defines, in a block name, is shown escaped.
+  Groups blocks;
+  Block(blocks, "B\x81").G(0, "TEXT").G(8, "0").G(1, "x");
+  EndBlock(blocks);
+  Groups i;
+  Insert(i, "B\x81", {0, 0});
+  r = Parse(Drawing(i, -1, blocks));
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(Message(r), HasSubstr("1 INSERT placements of 1 blocks expanded"));
+  EXPECT_THAT(Message(r), HasSubstr("1 TEXT ignored"));
+  r = Parse(Drawing(i));  // no BLOCKS: the message names the block escaped
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(Message(r), HasSubstr("block \"B\\x81\""));
+}
+
+// ---- Degenerate curves and messages ----
+
+TEST(DxfInputTest, ZeroRadiusArcIsSkippedWithAWarningOrRefusedWhenStrict) {
+  Groups g;
+  Plate(g);
+  g.G(0, "ARC").G(5, "2B").G(8, "MARKS").G(10, 1.0).G(20, 2.0).G(40, 0.0).G(50, 0.0).G(51, 90.0);
+  const std::string text = Drawing(g, 1);  // inches, converted to mm
+  absl::StatusOr<ImportedDrawing> r = Parse(text);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->pockets[0].islands_size(), 0);
+  const std::string expected = absl::StrFormat(
+      "ARC at line %d (handle 2B, layer MARKS): radius 0 at (25.4, 50.8) mm", LineOf(text, "ARC"));
+  bool warned = false;
+  for (const std::string& w : r->warnings) warned = warned || absl::StrContains(w, expected);
+  EXPECT_TRUE(warned) << absl::StrJoin(r->warnings, "\n");
+  DrawingOptions strict;
+  strict.strict = true;
+  r = Parse(text, strict);
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(Message(r), HasSubstr(expected));
+  EXPECT_THAT(Message(r), HasSubstr("strict"));
+  // A zero-length LINE too, in the block that placed it.
+  Groups blocks;
+  Block(blocks, "Z").Line({1, 1}, {1, 1});
+  EndBlock(blocks);
+  Groups z;
+  Plate(z);
+  Insert(z, "Z", {10, 20}, InsertOptions().Handle("9"));
+  r = Parse(Drawing(z, -1, blocks), strict);
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(Message(r), HasSubstr("of block \"Z\", placed by INSERT"));
+  EXPECT_THAT(Message(r), HasSubstr("zero length at (11, 21) mm"));
+  // An INSERT with scale 0 flattens its block: skipped with a warning.
+  Groups blocks2;
+  Block(blocks2, "H").Circle({0, 0}, 1);
+  EndBlock(blocks2);
+  Groups flat;
+  Plate(flat);
+  Insert(flat, "H", {10, 20}, InsertOptions().Scale(Vec2{0, 1}));
+  r = Parse(Drawing(flat, -1, blocks2));
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->pockets[0].islands_size(), 0);
+  ASSERT_FALSE(r->warnings.empty());
+  EXPECT_THAT(r->warnings.back(), HasSubstr("flattens block \"H\"; placed at (10, 20) mm"));
+}
+
+TEST(DxfInputTest, ErrorsSummariseWhatWasSkipped) {
+  Groups g;
+  g.Line({0, 0}, {10, 0});
+  g.G(0, "TEXT").G(8, "0").G(1, "a").G(0, "TEXT").G(8, "0").G(1, "b");
+  g.G(0, "HATCH").G(8, "0");
+  absl::StatusOr<ImportedDrawing> r = Parse(Drawing(g));
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(Message(r), HasSubstr("no closed loop"));
+  EXPECT_THAT(Message(r), HasSubstr("1 HATCH, 2 TEXT ignored"));
+  // Layer filter: the summary says which layers were left out.
+  Groups c;
+  c.G(0, "CIRCLE").G(8, "DIMS").G(10, 0.0).G(20, 0.0).G(40, 1.0);
+  DrawingOptions options;
+  options.layers = {"CUT"};
+  r = Parse(Drawing(c), options);
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(Message(r), HasSubstr("no curves"));
+  EXPECT_THAT(Message(r), HasSubstr("1 entities on other layers (DIMS)"));
+}
+
+// ---- Files written by another program (ezdxf; see data/dxf/make_fixtures.py) ----
+
+std::string FixturePath(const std::string& name) {
+  return std::string(POCKETING_SOURCE_DIR) + "/tests/client/data/dxf/" + name;
+}
+
+// ExpectPlateBlocks checks the islands make_fixtures.py placed.
+void ExpectPlateBlocks(const ImportedDrawing& d, bool all_layers) {
+  ASSERT_EQ(d.pockets.size(), 1u);
+  const std::vector<Extent> e = IslandExtents(d);
+  ASSERT_EQ(e.size(), all_layers ? 15u : 13u);
+  EXPECT_EQ(CountNear(e, {20, 20}, {3, 3}), 1);
+  EXPECT_EQ(CountNear(e, {140, 20}, {4.5, 4.5}), 1);
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 2; ++j)
+      EXPECT_EQ(CountNear(e, {40.0 + 15 * i, 60.0 + 12 * j}, {1.5, 1.5}), 1);
+  }
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(CountNear(e, {130, 45.0 + 10 * i}, {3, 3}), 1);
+  if (all_layers) {
+    EXPECT_EQ(CountNear(e, {77.5, 27.5}, {2.5, 2.5}), 1);  // the mirrored quarter disk
+    EXPECT_EQ(CountNear(e, {30, 85}, {6, 3}), 1);          // the stretched circle
+  }
+}
+
+TEST(DxfInputTest, EzdxfPlateWithBlockPlacedHoles) {
+  absl::StatusOr<ImportedDrawing> r = ReadDxfFile(FixturePath("plate_blocks.dxf"), {});
+  ASSERT_TRUE(r.ok()) << r.status();
+  ExpectPlateBlocks(*r, true);
+  EXPECT_TRUE(r->warnings.empty()) << absl::StrJoin(r->warnings, "\n");
+  // HOLE's circle is on layer 0: it takes the INSERTs' layer HOLES; the
+  // quarter disk and the stretched circle are inserted on layer 0.
+  DrawingOptions options;
+  options.layers = {"PLATE", "HOLES"};
+  r = ReadDxfFile(FixturePath("plate_blocks.dxf"), options);
+  ASSERT_TRUE(r.ok()) << r.status();
+  ExpectPlateBlocks(*r, false);
+}
+
+TEST(DxfInputTest, BinaryDxfReadsLikeAscii) {
+  absl::StatusOr<ImportedDrawing> bin = ReadDxfFile(FixturePath("plate_blocks_binary.dxf"), {});
+  ASSERT_TRUE(bin.ok()) << bin.status();
+  ExpectPlateBlocks(*bin, true);
+  absl::StatusOr<ImportedDrawing> ascii = ReadDxfFile(FixturePath("plate_blocks.dxf"), {});
+  ASSERT_TRUE(ascii.ok()) << ascii.status();
+  ASSERT_EQ(bin->pockets.size(), ascii->pockets.size());
+  EXPECT_EQ(bin->pockets[0].SerializeAsString(), ascii->pockets[0].SerializeAsString());
+  EXPECT_THAT(bin->segment_sources[0][1][0], HasSubstr(" at byte "));
+  // Truncated inside a group: an error naming the byte offset.
+  absl::StatusOr<std::string> data = ReadFileToString(FixturePath("plate_blocks_binary.dxf"));
+  ASSERT_TRUE(data.ok());
+  absl::StatusOr<ImportedDrawing> cut = Parse(data->substr(0, data->size() / 2 + 3));
+  ASSERT_FALSE(cut.ok());
+  EXPECT_THAT(Message(cut), HasSubstr("byte "));
+  // Any prefix or damaged byte gives a result or INVALID_ARGUMENT, never a
+  // crash (the sanitizer builds check the reads stay in bounds).
+  for (size_t n = 22; n < data->size(); n += 499) {
+    const absl::StatusOr<ImportedDrawing> p = Parse(data->substr(0, n));
+    EXPECT_TRUE(p.ok() || p.status().code() == absl::StatusCode::kInvalidArgument) << n;
+  }
+  for (size_t k = 0; k < 100; ++k) {
+    std::string damaged = *data;
+    damaged[22 + (k * 7919) % (damaged.size() - 22)] = static_cast<char>(0xFF - k);
+    const absl::StatusOr<ImportedDrawing> p = Parse(damaged);
+    EXPECT_TRUE(p.ok() || p.status().code() == absl::StatusCode::kInvalidArgument) << k;
+  }
 }
 
 #ifdef POCKETING_HAVE_DIME
@@ -590,6 +1223,34 @@ TEST(DxfInputTest, AgreesWithLibdimeOnTheBracketExample) {
   EXPECT_EQ(splines, 1);
 }
 #endif
+
+TEST(DxfInputTest, StrayCentreLineIsSkippedOrRefusedByStrictNamingIt) {
+  // A square of four LINEs with a centre line across it: the square is the
+  // pocket and the centre line a stray (warned); --strict refuses it by name,
+  // without calling the drawing loop-less (the square does close).
+  Groups g;
+  g.Line({0, 0}, {10, 0}).Line({10, 0}, {10, 10}).Line({10, 10}, {0, 10}).Line({0, 10}, {0, 0});
+  g.Line({-2, 5}, {12, 5});
+  const std::string text = Drawing(g);
+  absl::StatusOr<ImportedDrawing> r = Parse(text);
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->pockets.size(), 1u);
+  EXPECT_EQ(r->pockets[0].boundary().segments_size(), 4);
+  EXPECT_TRUE(r->pockets[0].islands().empty());
+  bool warned = false;
+  for (const std::string& w : r->warnings) {
+    warned = warned || (w.find("LINE at line") != std::string::npos &&
+                        w.find("(-2, 5)") != std::string::npos);
+  }
+  EXPECT_TRUE(warned) << absl::StrJoin(r->warnings, "\n");
+  DrawingOptions strict;
+  strict.strict = true;
+  r = Parse(text, strict);
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(Message(r), HasSubstr("LINE at line"));
+  EXPECT_THAT(Message(r), HasSubstr("(-2, 5)"));
+  EXPECT_THAT(Message(r), Not(HasSubstr("no closed loop")));
+}
 
 }  // namespace
 }  // namespace pocketing::client

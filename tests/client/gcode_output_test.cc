@@ -25,6 +25,7 @@ using internal::GcodeProgram;
 using internal::ParseGcode;
 using internal::ToVec2;
 using ::testing::HasSubstr;
+using ::testing::Not;
 constexpr double kPi = std::numbers::pi;
 constexpr double kQuantum = 1e-4;  // 4 decimals
 
@@ -320,6 +321,104 @@ TEST(GcodeOutputTest, SeveralJobsAreOneProgramJobAfterJob) {
   // One job through WriteGcodeJobs is WriteGcode.
   EXPECT_EQ(*WriteGcodeJobs({{&first, &a}}, options), *WriteGcode(first, a, options));
   EXPECT_EQ(WriteGcodeJobs({}, options).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+// EmptyJob is the stream of a job whose tool fits nowhere: accepted, then a
+// summary with no level and the runner's warning.
+std::vector<v1::GenerateToolpathResponse> EmptyJob(const std::string& warning) {
+  std::vector<v1::GenerateToolpathResponse> out(2);
+  out[0].mutable_accepted()->set_job_id("empty");
+  out[1].mutable_summary()->set_level_count(0);
+  if (!warning.empty()) out[1].mutable_summary()->add_warnings(warning);
+  return out;
+}
+
+constexpr char kDoesNotFit[] =
+    "the tool (radius 11) does not fit anywhere in the pocket: the largest distance from the "
+    "boundary is 3.5";
+
+TEST(GcodeOutputTest, NothingToCutReasonComesFromTheSummary) {
+  EXPECT_FALSE(NothingToCutReason(testing::Fig10Responses(2)).has_value());
+  EXPECT_EQ(NothingToCutReason(EmptyJob(kDoesNotFit)), std::string(kDoesNotFit));
+  // The warning that says why wins over the others.
+  std::vector<v1::GenerateToolpathResponse> both = EmptyJob("grid note");
+  both[1].mutable_summary()->add_warnings(kDoesNotFit);
+  EXPECT_EQ(NothingToCutReason(both), std::string(kDoesNotFit));
+  EXPECT_EQ(NothingToCutReason(EmptyJob("a; b")), "a; b");
+  EXPECT_EQ(NothingToCutReason(EmptyJob("")), "no level");
+  // A level without any contour cuts nothing either.
+  std::vector<v1::GenerateToolpathResponse> hollow = EmptyJob("");
+  hollow.insert(hollow.begin() + 1, v1::GenerateToolpathResponse());
+  hollow[1].mutable_level()->set_offset(11);
+  hollow[1].mutable_level()->add_contours();
+  EXPECT_EQ(NothingToCutReason(hollow), "no level has a contour");
+  // One pass with points is something to cut.
+  std::vector<v1::GenerateToolpathResponse> planned = EmptyJob("");
+  planned[0].mutable_passes()->add_passes()->add_points()->set_x(1);
+  EXPECT_FALSE(NothingToCutReason(planned).has_value());
+}
+
+TEST(GcodeOutputTest, NothingToCutIsACommentWhereTheJobsMovesWouldBe) {
+  const v1::GenerateToolpathRequest first = testing::Fig10Request();
+  v1::GenerateToolpathRequest second = testing::Fig10Request();
+  second.set_label("tiny");
+  const auto a = testing::Fig10Responses(2);
+  const auto b = EmptyJob(kDoesNotFit);
+  GcodeOptions options;
+  options.spindle_rpm = 12000;
+  options.step_down = 0.5;  // two passes: the comment is written once, not per pass
+  absl::StatusOr<std::string> text = WriteGcodeJobs({{&first, &a}, {&second, &b}}, options);
+  ASSERT_TRUE(text.ok()) << text.status();
+  const std::vector<std::string> lines = absl::StrSplit(*text, '\n');
+  auto index_of = [&lines](absl::string_view prefix) {
+    for (size_t i = 0; i < lines.size(); ++i) {
+      if (absl::StartsWith(lines[i], prefix)) return i;
+    }
+    return lines.size();
+  };
+  const size_t pocket2 = index_of("(pocket 2 of 2: tiny)");
+  const size_t nothing = index_of("(nothing to cut: the tool [radius 11] does not fit");
+  const size_t end = index_of("M2");
+  ASSERT_LT(pocket2, lines.size()) << *text;
+  EXPECT_EQ(nothing, pocket2 + 1) << *text;
+  ASSERT_LT(end, lines.size());
+  // The reason is whole, wrapped over comment lines of at most 72 characters,
+  // and no move follows it: only the spindle stop and the end.
+  std::string joined;
+  for (size_t i = nothing; i < end - 1; ++i) {
+    EXPECT_LE(lines[i].size(), 72u) << lines[i];
+    ASSERT_TRUE(absl::StartsWith(lines[i], "(")) << lines[i];
+    absl::StrAppend(&joined, i == nothing ? "" : " ", lines[i].substr(1, lines[i].size() - 2));
+  }
+  EXPECT_THAT(joined, HasSubstr("the largest distance from the boundary is 3.5"));
+  EXPECT_EQ(lines[end - 1], "M5");
+  absl::StatusOr<GcodeProgram> program = ParseGcode(*text);
+  ASSERT_TRUE(program.ok()) << program.status();
+  EXPECT_EQ(CuttingPaths(*program, 1e-3).size(), 2 * AllContours(a).size());
+  EXPECT_EQ(program->spindle_starts, 1);
+}
+
+TEST(GcodeOutputTest, AProgramWithNothingToCutIsStillValidAndSaysWhy) {
+  const v1::GenerateToolpathRequest request = testing::Fig10Request();
+  const auto empty = EmptyJob(kDoesNotFit);
+  for (GcodeDialect dialect : {GcodeDialect::kGrbl, GcodeDialect::kLinuxCnc}) {
+    GcodeOptions options;
+    options.dialect = dialect;
+    options.spindle_rpm = 12000;
+    options.notes = {"pocket 2 of 2 (x#2) failed: not in this program"};
+    absl::StatusOr<std::string> text = WriteGcode(request, empty, options);
+    ASSERT_TRUE(text.ok()) << text.status();
+    EXPECT_THAT(*text, HasSubstr("(nothing to cut: the tool [radius 11] does not fit"));
+    EXPECT_THAT(*text, HasSubstr("(pocket 2 of 2 [x#2] failed: not in this program)"));
+    absl::StatusOr<GcodeProgram> program = ParseGcode(*text);
+    ASSERT_TRUE(program.ok()) << program.status() << "\n" << *text;
+    EXPECT_TRUE(program->saw_units);
+    EXPECT_TRUE(program->saw_end);
+    EXPECT_TRUE(CuttingPaths(*program, 1e-3).empty());
+    // No spindle for a program that cuts nothing.
+    EXPECT_EQ(program->spindle_starts, 0);
+    EXPECT_THAT(*text, Not(HasSubstr("M3")));
+  }
 }
 
 // --- Machining plans.

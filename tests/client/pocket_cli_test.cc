@@ -5,16 +5,25 @@
 
 #include "client/pocket_cli.h"
 
+#include <algorithm>
+#include <array>
+#include <filesystem>
+#include <fstream>
 #include <sstream>
 
+#include "absl/strings/str_format.h"
+#include "client/internal/curves.h"
+#include "client/internal/gcode_reader.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/client/synthetic_job.h"
 #include "tests/client/test_util.h"
 
 namespace pocketing::client {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 TEST(PocketCliTest, ParsesGenerateWithEveryKindOfFlag) {
   absl::StatusOr<PocketInvocation> p = ParsePocketArgs({"generate",
@@ -272,6 +281,263 @@ TEST(PocketCliTest, DrawingsNeedAToolAndUnknownExtensionsAreRefused) {
   EXPECT_THAT(err, HasSubstr("unknown input format"));
   EXPECT_EQ(RunCli({"generate", "--input", "/nonexistent/x.json"}, &err), kPocketExitUsage);
   EXPECT_THAT(err, HasSubstr("cannot open /nonexistent/x.json"));
+}
+
+TEST(PocketCliTest, StrictIsASwitchOfGenerate) {
+  absl::StatusOr<PocketInvocation> p = ParsePocketArgs({"generate", "--input=a.dxf"});
+  ASSERT_TRUE(p.ok()) << p.status();
+  EXPECT_FALSE(p->strict);
+  p = ParsePocketArgs({"generate", "--input=a.dxf", "--strict"});
+  ASSERT_TRUE(p.ok()) << p.status();
+  EXPECT_TRUE(p->strict);
+  p = ParsePocketArgs({"generate", "--input=a.dxf", "--strict=yes"});
+  ASSERT_FALSE(p.ok());
+  EXPECT_THAT(std::string(p.status().message()), HasSubstr("--strict takes no value"));
+  p = ParsePocketArgs({"info", "--server=h:1", "--strict"});
+  ASSERT_FALSE(p.ok());
+  EXPECT_THAT(std::string(p.status().message()), HasSubstr("not a flag of 'pocket info'"));
+  EXPECT_THAT(PocketUsage(), HasSubstr("--strict   [generate]"));
+}
+
+// TempPath returns a fresh path in a directory of this test's own.
+std::string TempPath(const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) /
+                                    ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path path = dir / name;
+  std::filesystem::remove(path);
+  return path.string();
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// DxfLines returns an ASCII DXF whose ENTITIES are LINEs (x1 y1 x2 y2 each).
+std::string DxfLines(const std::vector<std::array<double, 4>>& lines) {
+  std::string dxf = "  0\nSECTION\n  2\nENTITIES\n";
+  for (const auto& l : lines) {
+    absl::StrAppendFormat(&dxf, "  0\nLINE\n  8\n0\n 10\n%g\n 20\n%g\n 11\n%g\n 21\n%g\n", l[0],
+                          l[1], l[2], l[3]);
+  }
+  return dxf + "  0\nENDSEC\n  0\nEOF\n";
+}
+
+TEST(PocketCliTest, StrictRefusesAStrayPieceThatIsOtherwiseSkipped) {
+  const std::string dxf = TempPath("stray.dxf");
+  {
+    std::ofstream f(dxf);
+    // A closed 20 x 20 square and an open LINE far from it.
+    f << DxfLines(
+        {{0, 0, 20, 0}, {20, 0, 20, 20}, {20, 20, 0, 20}, {0, 20, 0, 0}, {50, 50, 60, 50}});
+  }
+  const std::string nc = TempPath("stray.nc");
+  std::string err;
+  EXPECT_EQ(RunCli({"generate", "--input", dxf, "--tool-radius=2", "--stepover=1.5", "--gcode", nc},
+                   &err),
+            kPocketExitOk)
+      << err;
+  EXPECT_THAT(err, HasSubstr("pocket: warning: "));
+  EXPECT_TRUE(std::filesystem::exists(nc));
+  std::filesystem::remove(nc);
+  EXPECT_EQ(RunCli({"generate", "--input", dxf, "--tool-radius=2", "--stepover=1.5", "--gcode", nc,
+                    "--strict"},
+                   &err),
+            kPocketExitUsage)
+      << err;
+  EXPECT_THAT(err, HasSubstr("LINE"));
+  EXPECT_FALSE(std::filesystem::exists(nc));
+}
+
+// Two 10-unit-apart test pockets: a sound 20 x 20 square, and a square whose
+// bottom edge has a piece shorter than the tolerance (0.0005 < 0.001), which
+// the server refuses as pocket.boundary.segments[1].line.end.
+ImportedDrawing SoundAndRefusedPockets() {
+  ImportedDrawing drawing;
+  v1::Pocket sound;
+  *sound.mutable_boundary() = testing::SquareLoop(0, 0, 20, 20);
+  drawing.pockets.push_back(sound);
+  drawing.segment_sources.push_back(
+      {{"LINE (handle 10, layer 0) at line 10", "LINE (handle 11, layer 0) at line 20",
+        "LINE (handle 12, layer 0) at line 30", "LINE (handle 13, layer 0) at line 40"}});
+  v1::Pocket refused;
+  const std::vector<Vec2> corners = {{30, 0}, {40, 0}, {40.0005, 0}, {50, 0}, {50, 20}, {30, 20}};
+  for (size_t i = 0; i < corners.size(); ++i) {
+    *refused.mutable_boundary()->add_segments() =
+        internal::MakeLine(corners[i], corners[(i + 1) % corners.size()]);
+  }
+  drawing.pockets.push_back(refused);
+  drawing.segment_sources.push_back(
+      {{"LINE (handle 20, layer 0) at line 100", "LINE (handle 21, layer 0) at line 110",
+        "LINE (handle 22, layer 0) at line 120", "", "", ""}});
+  return drawing;
+}
+
+TEST(PocketCliTest, FieldPathsMapToTheirPlaceInTheDrawing) {
+  const ImportedDrawing d = SoundAndRefusedPockets();
+  const v1::Pocket& pocket = d.pockets[1];
+  const auto& sources = d.segment_sources[1];
+  EXPECT_EQ(PocketFieldPlace("pocket.boundary.segments[1].line.end", pocket, sources,
+                             LengthUnit::kMillimetre),
+            "LINE (handle 21, layer 0) at line 110, from (40, 0) mm");
+  EXPECT_EQ(PocketFieldPlace("pocket.boundary.segments[2]", pocket, sources, LengthUnit::kInch),
+            "LINE (handle 22, layer 0) at line 120, from (40.0005, 0) in");
+  // The loop as a whole: its places, each once, at most three named.
+  EXPECT_EQ(PocketFieldPlace("pocket.boundary", pocket, sources, LengthUnit::kMillimetre),
+            "LINE (handle 20, layer 0) at line 100; LINE (handle 21, layer 0) at line 110; "
+            "LINE (handle 22, layer 0) at line 120");
+  EXPECT_EQ(PocketFieldPlace("pocket.boundary", d.pockets[0], {{"A", "B", "A", "C", "D", "E"}},
+                             LengthUnit::kMillimetre),
+            "A; B; C and 2 more");
+  // Unknown places give nothing: an empty source, a segment or loop out of
+  // range, a field outside the pocket's loops, a malformed path.
+  for (const char* field : {"pocket.boundary.segments[3]", "pocket.boundary.segments[6]",
+                            "pocket.islands[0]", "pocket.islands[0].segments[0]", "tolerance",
+                            "pocket", "pocket.boundaryX", "pocket.islands[x].segments[0]",
+                            "pocket.islands[99999999999999].segments[0]", "pocket.islands[-1]"}) {
+    EXPECT_EQ(PocketFieldPlace(field, pocket, sources, LengthUnit::kMillimetre), "") << field;
+  }
+  EXPECT_EQ(PocketFieldPlace("pocket.boundary.segments[1]", pocket, {}, LengthUnit::kMillimetre),
+            "");
+
+  ClientStatus status = MakeClientStatus(
+      grpc::StatusCode::INVALID_ARGUMENT,
+      "invalid request: pocket.boundary.segments[1].line.end: line is shorter (and 1 more)");
+  status.field_violations = {{"pocket.boundary.segments[1].line.end", "line is shorter"},
+                             {"stepover", "must be > 0"},
+                             {"pocket.boundary.segments[3]", "unknown place"}};
+  const ClientStatus located = LocateStatus(status, pocket, sources, LengthUnit::kMillimetre);
+  EXPECT_EQ(located.message,
+            "invalid request: pocket.boundary.segments[1].line.end (LINE (handle 21, layer 0) at "
+            "line 110, from (40, 0) mm): line is shorter (and 1 more)");
+  ASSERT_EQ(located.field_violations.size(), 3u);
+  EXPECT_EQ(located.field_violations[0].field,
+            "pocket.boundary.segments[1].line.end (LINE (handle 21, layer 0) at line 110, from "
+            "(40, 0) mm)");
+  EXPECT_EQ(located.field_violations[1].field, "stepover");
+  EXPECT_EQ(located.field_violations[2].field, "pocket.boundary.segments[3]");
+  EXPECT_EQ(located.code, grpc::StatusCode::INVALID_ARGUMENT);
+}
+
+TEST(PocketCliTest, ARefusedPocketIsNamedWithItsPlaceAndTheOthersAreWritten) {
+  const std::string nc = TempPath("plate.nc"), svg = TempPath("plate.svg"),
+                    jsonl = TempPath("plate.jsonl");
+  absl::StatusOr<PocketInvocation> p =
+      ParsePocketArgs({"generate", "--input=drawings/plate.dxf", "--tool-radius=2",
+                       "--stepover=1.5", "--gcode", nc, "--svg", svg, "--output", jsonl});
+  ASSERT_TRUE(p.ok()) << p.status();
+  std::ostringstream out, err;
+  EXPECT_EQ(RunGenerateDrawing(*p, SoundAndRefusedPockets(), out, err, false), kPocketExitFailed);
+  // The refusal names the pocket, the field, and the place in the drawing.
+  EXPECT_THAT(err.str(), HasSubstr("pocket: pocket 2 of 2 (plate#2) failed: INVALID_ARGUMENT"));
+  EXPECT_THAT(err.str(), HasSubstr("pocket.boundary.segments[1].line.end (LINE (handle 21, layer "
+                                   "0) at line 110, from (40, 0) mm): line is shorter than the "
+                                   "tolerance"));
+  EXPECT_THAT(err.str(), HasSubstr("1 of 2 pockets failed: pocket 2 of 2 (plate#2); the other 1 "
+                                   "were written"));
+  EXPECT_THAT(out.str(), HasSubstr("pocket 2 of 2 (plate#2): failed (INVALID_ARGUMENT)"));
+  EXPECT_THAT(out.str(), HasSubstr("pocket 1 of 2 (plate#1): "));
+  // The sound pocket is written: cut inside its own square only, and the
+  // program says which pocket is missing.
+  const std::string program_text = ReadText(nc);
+  EXPECT_THAT(program_text, HasSubstr("(pocketing: plate#1)"));
+  EXPECT_THAT(program_text, HasSubstr("(pocket 2 of 2 [plate#2] failed: not in this program)"));
+  absl::StatusOr<internal::GcodeProgram> program = internal::ParseGcode(program_text);
+  ASSERT_TRUE(program.ok()) << program.status();
+  const std::vector<internal::CuttingPath> paths = internal::CuttingPaths(*program, 1e-3);
+  ASSERT_FALSE(paths.empty());
+  for (const internal::CuttingPath& path : paths) {
+    for (Vec2 q : path.points) EXPECT_LT(q.x, 20.0);
+  }
+  EXPECT_THAT(ReadText(svg), HasSubstr("1 of 2 pockets failed, not shown"));
+  const std::string events = ReadText(jsonl);
+  EXPECT_THAT(events, HasSubstr("plate#1"));
+  size_t summaries = 0;
+  for (size_t at = events.find("\"summary\""); at != std::string::npos;
+       at = events.find("\"summary\"", at + 1)) {
+    ++summaries;
+  }
+  EXPECT_EQ(summaries, 1u);
+}
+
+TEST(PocketCliTest, EveryPocketRefusedWritesNoProgram) {
+  ImportedDrawing drawing = SoundAndRefusedPockets();
+  drawing.pockets.erase(drawing.pockets.begin());
+  drawing.segment_sources.erase(drawing.segment_sources.begin());
+  const std::string nc = TempPath("refused.nc");
+  absl::StatusOr<PocketInvocation> p = ParsePocketArgs(
+      {"generate", "--input=refused.dxf", "--tool-radius=2", "--stepover=1.5", "--gcode", nc});
+  ASSERT_TRUE(p.ok()) << p.status();
+  std::ostringstream out, err;
+  EXPECT_EQ(RunGenerateDrawing(*p, drawing, out, err, false), kPocketExitFailed);
+  EXPECT_THAT(err.str(), HasSubstr("pocket: refused failed: INVALID_ARGUMENT"));
+  EXPECT_THAT(err.str(), HasSubstr("(LINE (handle 21, layer 0) at line 110, from (40, 0) mm)"));
+  EXPECT_FALSE(std::filesystem::exists(nc));
+  EXPECT_THAT(out.str(), HasSubstr("wrote nothing"));
+}
+
+TEST(PocketCliTest, AnUnavailableServerStopsTheRemainingPockets) {
+  // Port 1 on loopback: nothing listens, the call fails UNAVAILABLE at once.
+  const std::string nc = TempPath("down.nc");
+  absl::StatusOr<PocketInvocation> p =
+      ParsePocketArgs({"generate", "--input=down.dxf", "--tool-radius=2", "--stepover=1.5",
+                       "--gcode", nc, "--server=127.0.0.1:1", "--retries=0", "--deadline=10"});
+  ASSERT_TRUE(p.ok()) << p.status();
+  std::ostringstream out, err;
+  EXPECT_EQ(RunGenerateDrawing(*p, SoundAndRefusedPockets(), out, err, false), kPocketExitFailed);
+  EXPECT_THAT(err.str(), HasSubstr("pocket 1 of 2 (down#1) failed on 127.0.0.1:1: UNAVAILABLE"));
+  EXPECT_THAT(err.str(), HasSubstr("the other 1 pockets were not run"));
+  EXPECT_THAT(err.str(),
+              HasSubstr("2 of 2 pockets failed: pocket 1 of 2 (down#1), pocket 2 of 2 (down#2)"));
+  EXPECT_FALSE(std::filesystem::exists(nc));
+}
+
+TEST(PocketCliTest, NothingToCutWarnsCommentsTheProgramAndSetsTheExitStatus) {
+  // A 20 x 20 square and a 2 x 2 one, where a tool of radius 2 fits nowhere.
+  ImportedDrawing drawing;
+  drawing.pockets.resize(2);
+  *drawing.pockets[0].mutable_boundary() = testing::SquareLoop(0, 0, 20, 20);
+  *drawing.pockets[1].mutable_boundary() = testing::SquareLoop(30, 0, 32, 2);
+  const std::string nc = TempPath("holes.nc");
+  absl::StatusOr<PocketInvocation> p = ParsePocketArgs(
+      {"generate", "--input=holes.svg", "--tool-radius=2", "--stepover=1.5", "--gcode", nc});
+  ASSERT_TRUE(p.ok()) << p.status();
+  {
+    // One pocket cut, one not: success, with the warning.
+    std::ostringstream out, err;
+    EXPECT_EQ(RunGenerateDrawing(*p, drawing, out, err, false), kPocketExitOk) << err.str();
+    EXPECT_THAT(err.str(), HasSubstr("pocket: warning: pocket 2 of 2 (holes#2): nothing to cut: "
+                                     "the tool (radius 2) does not fit anywhere"));
+    EXPECT_THAT(err.str(), Not(HasSubstr("holes#1): nothing to cut")));
+    EXPECT_THAT(out.str(), HasSubstr("pocket 2 of 2 (holes#2): 0 levels, 0 contours"));
+    const std::string text = ReadText(nc);
+    EXPECT_THAT(text, HasSubstr("(pocket 2 of 2: holes#2)\n(nothing to cut: the tool [radius 2] "
+                                "does not fit anywhere"));
+    absl::StatusOr<internal::GcodeProgram> program = internal::ParseGcode(text);
+    ASSERT_TRUE(program.ok()) << program.status();
+    EXPECT_FALSE(internal::CuttingPaths(*program, 1e-3).empty());
+  }
+  {
+    // Nothing cut at all: the distinct exit status, the program still
+    // written and valid, saying why.
+    drawing.pockets.erase(drawing.pockets.begin());
+    std::filesystem::remove(nc);
+    std::ostringstream out, err;
+    EXPECT_EQ(RunGenerateDrawing(*p, drawing, out, err, false), kPocketExitNothingToCut)
+        << err.str();
+    EXPECT_THAT(err.str(),
+                HasSubstr("pocket: warning: holes: nothing to cut: the tool (radius 2)"));
+    EXPECT_THAT(err.str(), HasSubstr("no pocket has anything to cut (exit status 3)"));
+    const std::string text = ReadText(nc);
+    EXPECT_THAT(text, HasSubstr("(nothing to cut: the tool [radius 2] does not fit anywhere"));
+    absl::StatusOr<internal::GcodeProgram> program = internal::ParseGcode(text);
+    ASSERT_TRUE(program.ok()) << program.status();
+    EXPECT_TRUE(program->saw_end);
+    EXPECT_TRUE(internal::CuttingPaths(*program, 1e-3).empty());
+  }
 }
 
 }  // namespace

@@ -2,8 +2,13 @@
 
 #include "client/svg_input.h"
 
+#include <chrono>
 #include <cmath>
+#include <fstream>
 #include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "client/internal/curves.h"
 #include "gmock/gmock.h"
@@ -16,7 +21,10 @@ namespace {
 using internal::EndPoint;
 using internal::StartPoint;
 using internal::ToVec2;
+using ::testing::ElementsAre;
+using ::testing::EndsWith;
 using ::testing::HasSubstr;
+using ::testing::Not;
 using testing::SamplePoints;
 constexpr double kPi = std::numbers::pi;
 
@@ -39,6 +47,20 @@ v1::Loop Boundary(const std::string& text) {
   if (!r.ok() || r->pockets.empty()) return {};
   EXPECT_EQ(r->pockets.size(), 1u);
   return r->pockets[0].boundary();
+}
+
+// OnlyPiece reads the drawing's pieces (before they are resolved into
+// pockets) and returns the only one as a loop: for paths whose outline
+// touches itself, which the region resolution splits into several pockets.
+v1::Loop OnlyPiece(const std::string& text) {
+  absl::StatusOr<internal::SvgPieces> r = internal::ReadSvgPieces(text, {}, "test.svg");
+  EXPECT_TRUE(r.ok()) << r.status();
+  if (!r.ok()) return {};
+  EXPECT_EQ(r->pieces.size(), 1u);
+  v1::Loop loop;
+  if (r->pieces.empty()) return loop;
+  for (const v1::Segment& s : r->pieces[0].segments) *loop.add_segments() = s;
+  return loop;
 }
 
 std::string Message(const absl::StatusOr<ImportedDrawing>& r) {
@@ -73,21 +95,24 @@ TEST(SvgPathTest, LinesAbsoluteRelativeAndOrthogonalAgree) {
 }
 
 TEST(SvgPathTest, CubicAndSmoothCubicReflectTheControlPoint) {
-  const v1::Loop l = Boundary(Svg(R"(<path d="M0 0 C10 0 20 10 20 20 S30 40 40 40 Z"/>)"));
+  // The outline passes through (20, 20) on its closing line (a figure 8):
+  // read as a piece, not as a pocket.
+  const v1::Loop l = OnlyPiece(Svg(R"(<path d="M0 0 C10 0 20 10 20 20 S30 40 40 40 Z"/>)"));
   ASSERT_EQ(l.segments_size(), 3);
   const v1::CubicBezier& c = l.segments(1).cubic();
   EXPECT_EQ(ToVec2(c.p0()), Cad(20, 20));
   EXPECT_EQ(ToVec2(c.p1()), Cad(20, 30));  // (20,10) reflected about (20,20)
   EXPECT_EQ(ToVec2(c.p2()), Cad(30, 40));
   EXPECT_EQ(ToVec2(c.p3()), Cad(40, 40));
-  ExpectSameLoops(Boundary(Svg(R"(<path d="m0 0 c10 0 20 10 20 20 s10 20 20 20 z"/>)")), l, 0.0);
+  ExpectSameLoops(OnlyPiece(Svg(R"(<path d="m0 0 c10 0 20 10 20 20 s10 20 20 20 z"/>)")), l, 0.0);
   // S after a line: the first control point is the current point.
-  const v1::Loop s = Boundary(Svg(R"(<path d="M0 0 L10 0 S20 10 30 0 Z"/>)"));
+  const v1::Loop s = OnlyPiece(Svg(R"(<path d="M0 0 L10 0 S20 10 30 0 Z"/>)"));
   EXPECT_EQ(ToVec2(s.segments(1).cubic().p1()), Cad(10, 0));
 }
 
 TEST(SvgPathTest, QuadraticsBecomeTheSameCurveAsCubics) {
-  const v1::Loop l = Boundary(Svg(R"(<path d="M0 0 Q10 20 20 0 T40 0 Z"/>)"));
+  // The outline touches its closing line at (20, 0): read as a piece.
+  const v1::Loop l = OnlyPiece(Svg(R"(<path d="M0 0 Q10 20 20 0 T40 0 Z"/>)"));
   ASSERT_EQ(l.segments_size(), 3);
   const v1::CubicBezier& q1 = l.segments(0).cubic();
   EXPECT_VEC_NEAR(ToVec2(q1.p1()), Cad(20.0 / 3, 40.0 / 3), 1e-13);
@@ -103,7 +128,7 @@ TEST(SvgPathTest, QuadraticsBecomeTheSameCurveAsCubics) {
   const v1::CubicBezier& q2 = l.segments(1).cubic();
   EXPECT_VEC_NEAR(ToVec2(q2.p1()), Cad(20 + 20.0 / 3, -40.0 / 3), 1e-13);
   EXPECT_VEC_NEAR(ToVec2(q2.p2()), Cad(40 - 20.0 / 3, -40.0 / 3), 1e-13);
-  ExpectSameLoops(Boundary(Svg(R"(<path d="m0 0 q10 20 20 0 t20 0 z"/>)")), l, 1e-13);
+  ExpectSameLoops(OnlyPiece(Svg(R"(<path d="m0 0 q10 20 20 0 t20 0 z"/>)")), l, 1e-13);
 }
 
 TEST(SvgPathTest, CircularArcIsAnArcInTheFlippedFrame) {
@@ -317,18 +342,27 @@ TEST(SvgNestingTest, PlateExampleHasOnePocketAndTwoIslands) {
 }
 
 TEST(SvgSkipTest, HiddenDefinitionsAndUnsupportedElements) {
-  absl::StatusOr<ImportedDrawing> r = Parse(Svg(R"(
-    <defs><circle id="c" cx="5" cy="5" r="50"/></defs>
+  // <defs> is not drawn, but a <use> of what it holds is (this test used to
+  // assert that the <use> was skipped with a warning: the wrong pocket).
+  const std::string text = Svg(R"(
+    <defs><circle id="c" cx="50" cy="50" r="10"/></defs>
     <circle cx="50" cy="50" r="40"/>
     <circle cx="50" cy="50" r="30" display="none"/>
     <circle cx="50" cy="50" r="20" style="fill: red; display: none"/>
     <use href="#c"/>
-    <text x="0" y="0">label</text>)"));
+    <text x="0" y="0">label</text>)");
+  absl::StatusOr<internal::SvgPieces> r = internal::ReadSvgPieces(text, {}, "test.svg");
   ASSERT_TRUE(r.ok()) << r.status();
-  ASSERT_EQ(r->pockets.size(), 1u);
-  EXPECT_EQ(r->pockets[0].islands_size(), 0);
-  ASSERT_EQ(r->warnings.size(), 1u);
-  EXPECT_THAT(r->warnings[0], HasSubstr("1 <use>"));
+  ASSERT_EQ(r->pieces.size(), 2u);
+  EXPECT_NEAR(r->pieces[0].segments[0].arc().radius(), 40, 1e-12);
+  EXPECT_NEAR(r->pieces[1].segments[0].arc().radius(), 10, 1e-12);
+  EXPECT_THAT(r->pieces[1].source,
+              HasSubstr("<circle id=\"c\"> at line 3, cloned by <use> at line 7"));
+  EXPECT_TRUE(r->drawing.warnings.empty()) << r->drawing.warnings[0];
+  absl::StatusOr<ImportedDrawing> d = Parse(text);
+  ASSERT_TRUE(d.ok()) << d.status();
+  ASSERT_EQ(d->pockets.size(), 1u);
+  EXPECT_EQ(d->pockets[0].islands_size(), 1);  // the clone
 }
 
 TEST(SvgErrorTest, NoClosedPath) {
@@ -371,6 +405,431 @@ TEST(SvgErrorTest, MalformedInputsSayWhere) {
   r = Parse(Svg(R"(<polygon points="0 0 10 0 10"/>)"));
   ASSERT_FALSE(r.ok());
   EXPECT_THAT(Message(r), HasSubstr("odd number of coordinates"));
+}
+
+// --- <use>, <symbol>, fill rules, places -----------------------------------
+
+using internal::Affine;
+using internal::Compose;
+using internal::SvgPieces;
+
+// kInkscape is an Inkscape-style root: a 100 x 100 mm page of 1 mm user
+// units with the xlink, inkscape and sodipodi namespaces declared.
+constexpr const char* kInkscape =
+    R"(width="100mm" height="100mm" viewBox="0 0 100 100" version="1.1" )"
+    R"(xmlns:xlink="http://www.w3.org/1999/xlink" )"
+    R"(xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape" )"
+    R"(xmlns:sodipodi="http://sodipodi.sourceforge.net/DTD/sodipodi-0.dtd")";
+
+std::string InkSvg(const std::string& body) { return Svg(body, kInkscape); }
+
+std::string DataPath(const std::string& name) {
+  return std::string(POCKETING_SOURCE_DIR) + "/tests/client/data/svg/" + name;
+}
+
+std::string ReadData(const std::string& name) {
+  std::ifstream in(DataPath(name));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  EXPECT_FALSE(ss.str().empty()) << DataPath(name);
+  return ss.str();
+}
+
+// LineOf returns the 1-based line of the first occurrence of `needle`.
+int LineOf(const std::string& text, const std::string& needle) {
+  const size_t at = text.find(needle);
+  EXPECT_NE(at, std::string::npos) << needle;
+  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + at, '\n'));
+}
+
+absl::StatusOr<SvgPieces> Pieces(const std::string& text, DrawingOptions options = {}) {
+  return internal::ReadSvgPieces(text, options, "test.svg");
+}
+
+// PieceBox returns the box of a piece's points (sampled).
+Box PieceBox(const internal::Piece& piece) {
+  std::vector<Vec2> points;
+  for (const v1::Segment& s : piece.segments) {
+    for (Vec2 p : SamplePoints(s, 16)) points.push_back(p);
+  }
+  return internal::PolygonBox(points);
+}
+
+// Matrix is an independent 2x3 affine map for checking compositions:
+// (x, y) -> (a x + c y + e, b x + d y + f).
+struct Matrix {
+  double m[6];
+  Matrix operator*(const Matrix& o) const {  // this after o
+    return {{m[0] * o.m[0] + m[2] * o.m[1], m[1] * o.m[0] + m[3] * o.m[1],
+             m[0] * o.m[2] + m[2] * o.m[3], m[1] * o.m[2] + m[3] * o.m[3],
+             m[0] * o.m[4] + m[2] * o.m[5] + m[4], m[1] * o.m[4] + m[3] * o.m[5] + m[5]}};
+  }
+  Vec2 operator()(Vec2 p) const {
+    return {m[0] * p.x + m[2] * p.y + m[4], m[1] * p.x + m[3] * p.y + m[5]};
+  }
+  Matrix Inverse() const {
+    const double det = m[0] * m[3] - m[1] * m[2];
+    const double a = m[3] / det, b = -m[1] / det, c = -m[2] / det, d = m[0] / det;
+    return {{a, b, c, d, -(a * m[4] + c * m[5]), -(b * m[4] + d * m[5])}};
+  }
+};
+Matrix Translate(double x, double y) { return {{1, 0, 0, 1, x, y}}; }
+Matrix Scale(double x, double y) { return {{x, 0, 0, y, 0, 0}}; }
+Matrix Rotate(double deg) {
+  const double a = deg * kPi / 180;
+  return {{std::cos(a), std::sin(a), -std::sin(a), std::cos(a), 0, 0}};
+}
+Matrix SkewX(double deg) { return {{1, 0, std::tan(deg * kPi / 180), 1, 0, 0}}; }
+Matrix SkewY(double deg) { return {{1, std::tan(deg * kPi / 180), 0, 1, 0, 0}}; }
+// kPage100 is the kMm100 / kInkscape root map: y flipped on a 100 mm page.
+const Matrix kPage100 = {{1, 0, 0, -1, 0, 100}};
+
+TEST(SvgUseTest, ClonedCircleHoleIsDrawnAtItsPlace) {
+  const std::string text = ReadData("inkscape_use_holes.svg");
+  absl::StatusOr<ImportedDrawing> r = ParseSvg(text, {}, "holes.svg");
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->pockets.size(), 1u);
+  const Box box = internal::PolygonBox(internal::FlattenLoop(r->pockets[0].boundary(), 1e-3));
+  EXPECT_VEC_NEAR(box.min, (Vec2{10, 10}), 1e-12);
+  EXPECT_VEC_NEAR(box.max, (Vec2{110, 70}), 1e-12);
+  // The drawn hole at x 30 and its clones at 60 (translate(30)) and 90 (a
+  // clone of the clone, translated again); page height 80: y 80 - 40. They
+  // are islands (elements combine even-odd).
+  const double xs[] = {30, 60, 90};
+  const v1::Pocket& p = r->pockets[0];
+  ASSERT_EQ(p.islands_size(), 3);
+  for (int i = 0; i < 3; ++i) {
+    SCOPED_TRACE(i);
+    ASSERT_TRUE(p.islands(i).segments(0).has_arc());
+    EXPECT_VEC_NEAR(ToVec2(p.islands(i).segments(0).arc().center()), (Vec2{xs[i], 40}), 1e-12);
+    EXPECT_NEAR(p.islands(i).segments(0).arc().radius(), 5, 1e-12);
+  }
+  EXPECT_TRUE(r->warnings.empty()) << r->warnings[0];
+
+  absl::StatusOr<SvgPieces> pieces = internal::ReadSvgPieces(text, {}, "holes.svg");
+  ASSERT_TRUE(pieces.ok()) << pieces.status();
+  ASSERT_EQ(pieces->pieces.size(), 4u);
+  const std::string hole =
+      "<circle id=\"hole\"> at line " + std::to_string(LineOf(text, "id=\"hole\""));
+  const std::string use101 =
+      "<use id=\"use101\"> at line " + std::to_string(LineOf(text, "id=\"use101\""));
+  const std::string use102 =
+      "<use id=\"use102\"> at line " + std::to_string(LineOf(text, "id=\"use102\""));
+  for (int i = 0; i < 3; ++i) {
+    SCOPED_TRACE(i);
+    const v1::Segment& c = pieces->pieces[1 + i].segments[0];
+    ASSERT_TRUE(c.has_arc());
+    EXPECT_VEC_NEAR(ToVec2(c.arc().center()), (Vec2{xs[i], 40}), 1e-12);
+    EXPECT_NEAR(c.arc().radius(), 5, 1e-12);
+  }
+  EXPECT_EQ(pieces->pieces[1].source, hole);
+  EXPECT_EQ(pieces->pieces[2].source, hole + ", cloned by " + use101);
+  EXPECT_EQ(pieces->pieces[3].source, hole + ", cloned by " + use101 + ", cloned by " + use102);
+  // One group per drawn element (each clone is one), with its rule: the
+  // plate's style says evenodd, the hole says nothing (nonzero).
+  for (uint32_t g = 0; g < 4; ++g) EXPECT_EQ(pieces->pieces[g].group, g);
+  EXPECT_THAT(pieces->group_rules, ElementsAre(FillRule::kEvenOdd, FillRule::kNonZero,
+                                               FillRule::kNonZero, FillRule::kNonZero));
+}
+
+TEST(SvgUseTest, GroupTransformsComposeNumerically) {
+  // The clone's map: page ∘ use transform ∘ translate(x, y) ∘ the group's
+  // transform ∘ the path's own.
+  absl::StatusOr<SvgPieces> r = Pieces(InkSvg(R"svg(
+    <defs><g id="part" transform="rotate(30) skewX(20)">
+      <path id="tri" transform="scale(2,1)" d="M0 0 L10 0 L10 5 Z"/>
+      <circle id="c" cx="3" cy="1" r="2"/>
+    </g></defs>
+    <use xlink:href="#part" x="5" y="7" transform="translate(40,20) scale(1.5) skewY(-10)"/>
+    <use xlink:href="#c" transform="translate(50 50) rotate(-45) scale(3)"/>)svg"));
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->pieces.size(), 3u);
+  const Matrix group = kPage100 * Translate(40, 20) * Scale(1.5, 1.5) * SkewY(-10) *
+                       Translate(5, 7) * Rotate(30) * SkewX(20);
+  const Matrix tri = group * Scale(2, 1);
+  const internal::Piece& t = r->pieces[0];
+  ASSERT_EQ(t.segments.size(), 3u);
+  const Vec2 corners[] = {{0, 0}, {10, 0}, {10, 5}};
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_TRUE(t.segments[i].has_line());
+    EXPECT_VEC_NEAR(ToVec2(t.segments[i].line().start()), tri(corners[i]), 1e-12);
+  }
+  // The circle under a skew is an exact ellipse: every point maps back onto
+  // the circle.
+  const v1::Segment& e = r->pieces[1].segments[0];
+  ASSERT_TRUE(e.has_nurbs());
+  const Matrix back = group.Inverse();
+  for (Vec2 p : SamplePoints(e, 64)) EXPECT_NEAR(Distance(back(p), Vec2{3, 1}), 2, 1e-12);
+  // Under a similarity (rotate, uniform scale) a circle stays an Arc.
+  const v1::Segment& a = r->pieces[2].segments[0];
+  ASSERT_TRUE(a.has_arc());
+  EXPECT_NEAR(a.arc().radius(), 6, 1e-12);
+  EXPECT_VEC_NEAR(ToVec2(a.arc().center()),
+                  (kPage100 * Translate(50, 50) * Rotate(-45) * Scale(3, 3))(Vec2{3, 1}), 1e-12);
+}
+
+TEST(SvgUseTest, SymbolViewBoxFitsTheUseWidthAndHeight) {
+  const std::string text = ReadData("inkscape_symbol_bolts.svg");
+  absl::StatusOr<ImportedDrawing> r = ParseSvg(text, {}, "bolts.svg");
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->pockets.size(), 1u);
+  EXPECT_EQ(r->pockets[0].islands_size(), 2);
+  // viewBox 10 x 10 met into 40 x 20 at (20, 30): scale 2, centred in x
+  // (x 30..50): the bolt at user (40, 40), radius 2; into 20 x 20 at
+  // (60, 60): (70, 70).
+  // The symbol's evenodd is inherited by its bolt in both clones, also where
+  // the <use> says nonzero (the symbol is the nearer ancestor).
+  absl::StatusOr<SvgPieces> pieces = internal::ReadSvgPieces(text, {}, "bolts.svg");
+  ASSERT_TRUE(pieces.ok()) << pieces.status();
+  ASSERT_EQ(pieces->pieces.size(), 3u);  // the outline and two clones
+  const Vec2 centres[] = {Cad(40, 40), Cad(70, 70)};
+  for (int i = 0; i < 2; ++i) {
+    const v1::Segment& c = pieces->pieces[1 + i].segments[0];
+    ASSERT_TRUE(c.has_arc());
+    EXPECT_VEC_NEAR(ToVec2(c.arc().center()), centres[i], 1e-12);
+    EXPECT_NEAR(c.arc().radius(), 2, 1e-12);
+  }
+  EXPECT_THAT(pieces->group_rules,
+              ElementsAre(FillRule::kNonZero, FillRule::kEvenOdd, FillRule::kEvenOdd));
+  EXPECT_THAT(pieces->pieces[2].source, EndsWith("cloned by <use id=\"place2\"> at line " +
+                                                 std::to_string(LineOf(text, "id=\"place2\""))));
+
+  // preserveAspectRatio and the width/height defaults, on the box of the
+  // symbol's 10 x 10 rect.
+  struct Case {
+    std::string par, size;
+    Box user;  // expected box in user units
+  } cases[] = {
+      {"", R"(width="40" height="20")", {{30, 30}, {50, 50}}},
+      {R"(preserveAspectRatio="xMinYMax slice")",
+       R"(width="40" height="20")",
+       {{20, 10}, {60, 50}}},
+      {R"(preserveAspectRatio="none")", R"(width="40" height="20")", {{20, 30}, {60, 50}}},
+      {R"(preserveAspectRatio="xMaxYMin meet")", R"(width="40" height="20")", {{40, 30}, {60, 50}}},
+      // Absent: 100% of the root viewport (100 x 100).
+      {"", "", {{20, 30}, {120, 130}}},
+      {"", R"(width="50%" height="50%")", {{20, 30}, {70, 80}}},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.par + " " + c.size);
+    absl::StatusOr<SvgPieces> s =
+        Pieces(InkSvg(R"(<defs><symbol id="s" viewBox="0 0 10 10" )" + c.par +
+                      R"(><rect width="10" height="10"/>)" +
+                      R"(</symbol></defs><use href="#s" x="20" y="30" )" + c.size + "/>"));
+    ASSERT_TRUE(s.ok()) << s.status();
+    ASSERT_EQ(s->pieces.size(), 1u);
+    const Box box = PieceBox(s->pieces[0]);
+    EXPECT_VEC_NEAR(box.min, Cad(c.user.min.x, c.user.max.y), 1e-12);
+    EXPECT_VEC_NEAR(box.max, Cad(c.user.max.x, c.user.min.y), 1e-12);
+  }
+}
+
+TEST(SvgUseTest, DefsAndSymbolsAreNotDrawnThemselves) {
+  absl::StatusOr<SvgPieces> r = Pieces(InkSvg(R"(
+    <defs><rect id="r" width="5" height="5"/><g id="g"><circle r="3"/></g></defs>
+    <symbol id="s"><circle cx="50" cy="50" r="8"/></symbol>
+    <rect id="shown" x="1" y="1" width="90" height="90"/>)"));
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->pieces.size(), 1u);
+  EXPECT_THAT(r->pieces[0].source, HasSubstr("<rect id=\"shown\">"));
+  EXPECT_TRUE(r->drawing.warnings.empty()) << r->drawing.warnings[0];
+}
+
+TEST(SvgUseTest, HrefAndXlinkHrefBothCloneAndHrefWins) {
+  const std::string defs =
+      R"(<defs><circle id="a" cx="50" cy="50" r="3"/><circle id="b" cx="50" cy="50" r="4"/>)"
+      "</defs>";
+  for (const char* use : {R"(<use href="#a"/>)", R"(<use xlink:href="#a"/>)",
+                          R"(<use href="#a" xlink:href="#b"/>)", R"(<use href=" #a "/>)"}) {
+    SCOPED_TRACE(use);
+    absl::StatusOr<SvgPieces> r = Pieces(InkSvg(defs + use));
+    ASSERT_TRUE(r.ok()) << r.status();
+    ASSERT_EQ(r->pieces.size(), 1u);
+    EXPECT_NEAR(r->pieces[0].segments[0].arc().radius(), 3, 1e-12);
+  }
+  // A prefix other than "xlink" bound to the XLink namespace works too.
+  absl::StatusOr<SvgPieces> r = Pieces(
+      Svg(R"(<defs><circle id="a" r="3"/></defs><use xmlns:l="http://www.w3.org/1999/xlink" )"
+          R"(l:href="#a"/>)"));
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->pieces.size(), 1u);
+}
+
+TEST(SvgUseErrorTest, CyclesAreErrorsNamingTheUse) {
+  // The <use> inside the group it clones.
+  absl::StatusOr<ImportedDrawing> r =
+      Parse(InkSvg(R"(<g id="loop"><circle r="1"/><use id="back" xlink:href="#loop"/></g>)"));
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(Message(r), HasSubstr("line 2: <use id=\"back\"> refers to #loop"));
+  EXPECT_THAT(Message(r), HasSubstr("cycle"));
+  // Itself.
+  r = Parse(InkSvg(R"(<circle r="1"/><use id="me" href="#me"/>)"));
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(Message(r), HasSubstr("<use id=\"me\"> refers to #me"));
+  EXPECT_THAT(Message(r), HasSubstr("cycle"));
+  // Through two groups in <defs>: start -> a -> ua -> b -> ub -> a.
+  const std::string text = InkSvg(R"(<defs>
+    <g id="a"><use id="ua" href="#b"/></g>
+    <g id="b"><use id="ub" href="#a"/></g></defs>
+    <use id="start" href="#a"/>)");
+  r = Parse(text);
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(Message(r),
+              HasSubstr("line " + std::to_string(LineOf(text, "id=\"ub\"")) + ": <use id=\"ub\">"));
+  EXPECT_THAT(Message(r), HasSubstr("cycle"));
+  EXPECT_THAT(Message(r), HasSubstr("cloned by <use id=\"ua\">"));
+  EXPECT_THAT(Message(r), HasSubstr("cloned by <use id=\"start\">"));
+}
+
+TEST(SvgUseErrorTest, DeepAndExplosiveCloningIsRefused) {
+  // 40 <use>s each cloning the previous: the deepest clone goes through 40.
+  std::string body = R"(<defs><circle id="u0" r="1"/>)";
+  for (int i = 1; i <= 40; ++i) {
+    body += "<use id=\"u" + std::to_string(i) + "\" href=\"#u" + std::to_string(i - 1) + "\"/>";
+  }
+  body += "</defs><use id=\"top\" href=\"#u40\"/>";
+  absl::StatusOr<ImportedDrawing> r = Parse(Svg(body));
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(Message(r), HasSubstr("nested <use> elements"));
+
+  // Ten clones of ten clones of ...: 10^8 circles, refused at the limit in
+  // bounded time.
+  body = R"(<defs><g id="g0"><circle r="1"/></g>)";
+  for (int i = 1; i <= 8; ++i) {
+    body += "<g id=\"g" + std::to_string(i) + "\">";
+    for (int k = 0; k < 10; ++k) body += "<use href=\"#g" + std::to_string(i - 1) + "\"/>";
+    body += "</g>";
+  }
+  body += "</defs><use href=\"#g8\"/>";
+  const auto start = std::chrono::steady_clock::now();
+  r = Parse(Svg(body));
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(Message(r), HasSubstr("beyond the limit"));
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(30));
+}
+
+TEST(SvgUseErrorTest, MissingAndExternalReferences) {
+  absl::StatusOr<ImportedDrawing> r = Parse(InkSvg(R"(<rect width="90" height="90"/>
+<use id="u" href="#nothere" x="10" y="20"/>)"));
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(Message(r), HasSubstr("line 3: <use id=\"u\"> at (10, 80) mm refers to #nothere, "
+                                    "which no element of the drawing has"));
+  // Another file: not read, with a warning naming the <use>; strict refuses.
+  const std::string text = InkSvg(R"(<rect width="90" height="90"/>
+<use id="ext" xlink:href="parts.svg#hole"/>)");
+  r = Parse(text);
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->warnings.size(), 1u);
+  EXPECT_THAT(r->warnings[0], HasSubstr("<use id=\"ext\"> at line 3"));
+  EXPECT_THAT(r->warnings[0], HasSubstr("parts.svg#hole"));
+  EXPECT_EQ(r->pockets[0].islands_size(), 0);
+  DrawingOptions strict;
+  strict.strict = true;
+  r = ParseSvg(text, strict, "test.svg");
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(Message(r), HasSubstr("<use id=\"ext\"> at line 3"));
+  // No href at all.
+  r = Parse(InkSvg(R"(<rect width="90" height="90"/><use id="empty"/>)"));
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->warnings.size(), 1u);
+  EXPECT_THAT(r->warnings[0], HasSubstr("<use id=\"empty\"> at line 2: no href"));
+}
+
+TEST(SvgFillRuleTest, AttributeStyleAndInheritanceGiveEachElementItsRule) {
+  constexpr const char* kSquare = R"( d="M0 0 L10 0 L10 10 Z")";
+  auto path = [&](const std::string& attrs) { return "<path " + attrs + kSquare + "/>"; };
+  const std::string text = InkSvg(
+      path(R"(id="p0")") + path(R"(id="p1" fill-rule="evenodd")") +
+      path(R"(id="p2" style="fill:#000000;fill-rule:evenodd;stroke:none")") +
+      path(R"(id="p3" fill-rule="evenodd" style="fill-rule: nonzero")") +
+      "<g fill-rule=\"evenodd\">" + path(R"(id="p4")") + "<g style=\"fill-rule:nonzero\">" +
+      path(R"(id="p5")") + "</g></g>" + "<g style=\"fill-rule:evenodd\">" +
+      path(R"(id="p6" fill-rule="inherit")") + "</g>" + "<defs>" + path(R"(id="t")") +
+      path(R"(id="tn" fill-rule="nonzero")") + "</defs>" +
+      R"(<use id="u1" href="#t" style="fill-rule:evenodd"/>)" +
+      R"(<use id="u2" href="#tn" fill-rule="evenodd"/>)" +
+      R"(<path id="two" fill-rule="evenodd" d="M0 0 L10 0 L10 10 Z M20 20 L30 20 L30 30 Z"/>)");
+  absl::StatusOr<SvgPieces> r = Pieces(text);
+  ASSERT_TRUE(r.ok()) << r.status();
+  using enum FillRule;
+  EXPECT_THAT(r->group_rules, ElementsAre(kNonZero, kEvenOdd, kEvenOdd, kNonZero, kEvenOdd,
+                                          kNonZero, kEvenOdd, kEvenOdd, kNonZero, kEvenOdd));
+  ASSERT_EQ(r->pieces.size(), 11u);
+  for (uint32_t i = 0; i < 10; ++i) EXPECT_EQ(r->pieces[i].group, i) << r->pieces[i].source;
+  // Both subpaths of one element are one group; sources count subpaths.
+  EXPECT_EQ(r->pieces[10].group, 9u);
+  EXPECT_THAT(r->pieces[9].source, HasSubstr("<path id=\"two\"> at line 2, subpath 1"));
+  EXPECT_THAT(r->pieces[10].source, HasSubstr("<path id=\"two\"> at line 2, subpath 2"));
+  EXPECT_TRUE(r->drawing.warnings.empty()) << r->drawing.warnings[0];
+  // An unknown value: warned, the inherited rule used.
+  r = Pieces(InkSvg("<g fill-rule=\"evenodd\">" + path(R"(id="odd" fill-rule="bogus")") + "</g>"));
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_THAT(r->group_rules, ElementsAre(kEvenOdd));
+  ASSERT_EQ(r->drawing.warnings.size(), 1u);
+  EXPECT_THAT(r->drawing.warnings[0],
+              HasSubstr("<path id=\"odd\"> at line 2: fill-rule \"bogus\""));
+}
+
+TEST(SvgDegenerateTest, ZeroSizeShapesWarnOrAreRefusedWhenStrict) {
+  const std::string text = InkSvg(R"(<rect width="90" height="90"/>
+<circle id="dot" cx="50" cy="40" r="0"/>
+<defs><rect id="flat" x="5" y="5" width="10" height="0"/></defs>
+<use id="u" href="#flat" x="1"/>)");
+  absl::StatusOr<ImportedDrawing> r = Parse(text);
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->warnings.size(), 2u);
+  EXPECT_EQ(r->warnings[0],
+            "skipped <circle id=\"dot\"> at line 3, at (50, 60) mm: radius must be > 0");
+  EXPECT_EQ(r->warnings[1],
+            "skipped <rect id=\"flat\"> at line 4, cloned by <use id=\"u\"> at line 5, at (6, 95) "
+            "mm: width and height must be > 0");
+  DrawingOptions strict;
+  strict.strict = true;
+  r = ParseSvg(text, strict, "test.svg");
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(Message(r), HasSubstr("<circle id=\"dot\"> at line 3, at (50, 60) mm: radius must "
+                                    "be > 0 (refused: strict)"));
+}
+
+TEST(SvgDegenerateTest, MultiLineTagsAreNamedByTheLineTheyBeginOn) {
+  // Inkscape writes one attribute a line; libxml2 knows only where a start
+  // tag ends.
+  const std::string text = InkSvg(R"(<rect width="90" height="90"/>
+  <circle
+     style="fill:#ffffff;stroke:#000000"
+     id="dot"
+     cx="10"
+     cy="20"
+     r="0" /><rect id="after" width="1" height="0"/>
+  <g
+     inkscape:label="Layer 1"
+     inkscape:groupmode="layer"><rect
+       id="inner"
+       height="0"
+       width="3" /></g>)");
+  absl::StatusOr<ImportedDrawing> r = Parse(text);
+  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_EQ(r->warnings.size(), 3u);
+  EXPECT_THAT(r->warnings[0], HasSubstr("<circle id=\"dot\"> at line 3, at (10, 80) mm"));
+  // A tag that begins on the end line of the previous one.
+  EXPECT_THAT(r->warnings[1], HasSubstr("<rect id=\"after\"> at line 8,"));
+  // A tag that begins after another tag on its first line.
+  EXPECT_THAT(r->warnings[2], HasSubstr("<rect id=\"inner\"> at line 11,"));
+}
+
+TEST(SvgErrorTest, ErrorsKeepTheWarnings) {
+  absl::StatusOr<ImportedDrawing> r = Parse(InkSvg(R"(<circle id="dot" cx="5" cy="5" r="0"/>
+<text>label</text><path id="edge" d="M0 0 L10 10 L20 0"/>)"));
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(Message(r), HasSubstr("no closed path"));
+  EXPECT_THAT(Message(r), HasSubstr("[while reading, 1 warning: skipped <circle id=\"dot\"> at "
+                                    "line 2, at (5, 95) mm: radius must be > 0]"));
+  // Without warnings the message is unchanged.
+  r = Parse(InkSvg(R"(<path id="edge" d="M0 0 L10 10 L20 0"/>)"));
+  ASSERT_FALSE(r.ok());
+  EXPECT_THAT(Message(r), Not(HasSubstr("while reading")));
 }
 
 }  // namespace

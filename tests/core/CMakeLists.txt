@@ -15,3 +15,15 @@ pocketing_core_test(toolpath_test)
 pocketing_core_test(exact_offset_test)
 pocketing_core_test(coverage_test)
 pocketing_core_test(machining_test)
+
+# region_test checks ResolveRegion against an independent boolean, Clipper 6.4
+# (libpolyclipping-dev, Boost Software License), linked to this test only.
+find_path(POCKETING_CLIPPER_INCLUDE_DIR polyclipping/clipper.hpp)
+find_library(POCKETING_CLIPPER_LIBRARY polyclipping)
+if(POCKETING_CLIPPER_INCLUDE_DIR AND POCKETING_CLIPPER_LIBRARY)
+  pocketing_core_test(region_test)
+  target_include_directories(region_test SYSTEM PRIVATE ${POCKETING_CLIPPER_INCLUDE_DIR})
+  target_link_libraries(region_test PRIVATE ${POCKETING_CLIPPER_LIBRARY})
+else()
+  message(STATUS "libpolyclipping-dev not found: region_test is not built")
+endif()

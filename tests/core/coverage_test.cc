@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/internal/feature_index.h"
+#include "core/machining.h"
 #include "core/toolpath.h"
 #include "tests/testing/fixtures.h"
 
@@ -353,6 +354,7 @@ TEST(CoverageTest, BandQueryAgreesWithTheMarch) {
   ASSERT_FALSE(report->regions.empty());
   std::vector<Vec2> marched;
   for (const ResidualRegion& region : report->regions) {
+    if (region.refined) continue;  // off-grid samples: see the next test
     for (const ResidualSample& sample : region.samples) marched.push_back(sample.point);
   }
   const std::vector<uint32_t> nodes = NodesByPhi(*f.field);
@@ -367,6 +369,198 @@ TEST(CoverageTest, BandQueryAgreesWithTheMarch) {
   EXPECT_EQ(marched, from_direct);
   // The march re-measured far fewer nodes than it checked.
   EXPECT_LT(report->remeasured_nodes, report->checked_nodes / 4);
+}
+
+// The same pocket leaves a sliver about 0.01 thick and 2.5 long near
+// (10.8, -30.5), between the nodes of the coverage grid (h = R/12): no node
+// is residual there, so only the certification finds it. Dense exact
+// sampling of f = min(phi - W, d_P - R - tol) (spacing 1.5e-3, exact
+// distances, independent of the grid and the quadtree) confirms it: its largest f, its area, and
+// that it lies in the reported region's box.
+TEST(CoverageTest, CertificationFindsTheSliverBetweenNodes) {
+  const double r = 5.0, s = 9.5;
+  Pocket pocket;
+  pocket.boundary = RectangleLoop(-50, -50, 50, 50);
+  pocket.islands.push_back(CircleLoop({10.0, -5.0}, 6.0));
+  Field f = SolveField(pocket, r / 12.0);
+  const std::vector<Feature> toolpath = SolverToolpath(f.boundary, r, s);
+  absl::StatusOr<CoverageReport> report = ComputeCoverage(*f.field, toolpath, Options(r, r));
+  ASSERT_TRUE(report.ok());
+  const double h = f.field->grid().h;
+  EXPECT_DOUBLE_EQ(report->certified_thickness, kTol);
+  const ResidualRegion* sliver = nullptr;
+  for (const ResidualRegion& region : report->regions) {
+    if (region.refined) {
+      EXPECT_EQ(sliver, nullptr) << "one refined region only";
+      sliver = &region;
+    }
+  }
+  ASSERT_NE(sliver, nullptr);
+  EXPECT_NEAR(sliver->deepest_point.x, 10.0, 1.5);
+  EXPECT_NEAR(sliver->deepest_point.y, -30.5, 0.2);
+  // No node lies in it: the node-based check misses it.
+  for (const ResidualRegion& region : report->regions) {
+    if (&region == sliver) continue;
+    EXPECT_FALSE(region.bounds.Contains(sliver->deepest_point));
+  }
+  // f on a dense lattice over the region's box and h around:
+  // every point with f > t/2 is near a reported region (this one, or the
+  // grid region of a node the sliver passes through), and inside the box
+  // the lattice's largest f and area are the region's.
+  // The index is checked against brute force above (FeatureIndexTest).
+  internal::FeatureIndex index(Box{{-60.0, -60.0}, {60.0, 60.0}}, 2.0 * r);
+  for (const Feature& feature : toolpath) index.Add(feature);
+  auto exact_f = [&](Vec2 q) {
+    return std::min(index.Nearest(q).point.distance - r - kTol, f.boundary.SignedDistance(q) - r);
+  };
+  auto near_a_region = [&](Vec2 q) {
+    for (const ResidualRegion& region : report->regions) {
+      Box grown = region.bounds;
+      grown.Extend(region.bounds.min - Vec2{4.0 * h, 4.0 * h});
+      grown.Extend(region.bounds.max + Vec2{4.0 * h, 4.0 * h});
+      if (grown.Contains(q)) return true;
+    }
+    return false;
+  };
+  const double step = 1.5e-3;
+  const Box& b = sliver->bounds;
+  double largest = -std::numeric_limits<double>::infinity(), area = 0.0;
+  int missed = 0;
+  for (double y = b.min.y - h; y <= b.max.y + h; y += step) {
+    for (double x = b.min.x - h; x <= b.max.x + h; x += step) {
+      const double v = exact_f({x, y});
+      if (v <= 0.0) continue;
+      if (v > report->certified_thickness / 2.0 && !near_a_region({x, y})) ++missed;
+      if (!b.Contains({x, y})) continue;
+      largest = std::max(largest, v);
+      area += step * step;
+    }
+  }
+  EXPECT_EQ(missed, 0);
+  // The cusp is an exact value attained in the sliver, above t/2 and at
+  // least every sample's (the search may stop below the lattice's largest
+  // f on a ridge thinner than the local grid, coverage.h).
+  EXPECT_NEAR(exact_f(sliver->deepest_point), sliver->cusp_height - kTol, 1e-9);
+  EXPECT_GT(sliver->cusp_height - kTol, report->certified_thickness / 2.0);
+  for (const ResidualSample& sample : sliver->samples) {
+    EXPECT_GE(sliver->cusp_height + r, sample.distance);
+  }
+  EXPECT_GT(largest, report->certified_thickness / 2.0);
+  // The lattice's area error is about step times the outline's length (5).
+  EXPECT_NEAR(sliver->area, area, 5.0 * step + 0.1 * area) << area;
+  for (const ResidualSample& sample : sliver->samples) EXPECT_GT(exact_f(sample.point), 0.0);
+}
+
+// A crafted toolpath: parallel lines 2·(R + tol) - 0.05 apart across a
+// square pocket, except one gap that leaves a straight strip of uncut
+// material of thickness t (f = t/2 on its centre line) at an angle to the
+// grid, its centre line half a cell from the nearest row of nodes so that no
+// node is in it. Thicker than the certified thickness (tol): reported, with
+// the right cusp. Thinner than it: the report may say nothing, and whatever
+// it reports is real (no sample outside the strip).
+TEST(CoverageTest, StripThickerThanTheToleranceIsNeverMissed) {
+  const double r = 2.0;
+  Pocket pocket;
+  pocket.boundary = RectangleLoop(-20, -20, 20, 20);
+  Field f = SolveField(pocket, r / 16.0);
+  const Grid& g = f.field->grid();
+  const double reach = r + kTol;
+  // The strip's centre line passes through the middle of a cell.
+  const Vec2 centre = g.Position(g.width / 2, g.height / 2) + Vec2{g.h / 2.0, g.h / 2.0};
+  for (const double angle : {0.0, 0.3}) {
+    const Vec2 along{std::cos(angle), std::sin(angle)}, across{-along.y, along.x};
+    for (const double t : {1.2 * kTol, 2.0 * kTol, 10.0 * kTol, 0.5 * kTol, 0.9 * kTol}) {
+      SCOPED_TRACE(::testing::Message() << "angle " << angle << " t " << t);
+      std::vector<Feature> toolpath;
+      AppendSquare(18.0, &toolpath);  // the first level: phi = R
+      const double gap = reach + t / 2.0, pitch = 2.0 * reach - 0.05;
+      for (int side : {-1, 1}) {
+        for (double o = gap; o < 40.0; o += pitch) {
+          const Vec2 c = centre + across * (side * o);
+          toolpath.push_back(LineFeature(c - along * 60.0, c + along * 60.0));
+        }
+      }
+      absl::StatusOr<CoverageReport> report = ComputeCoverage(*f.field, toolpath, Options(r, r));
+      ASSERT_TRUE(report.ok());
+      for (const ResidualRegion& region : report->regions) {
+        // Only the strip: every sample within t/2 of its centre line.
+        for (const ResidualSample& sample : region.samples) {
+          EXPECT_LE(std::abs(Dot(sample.point - centre, across)), t / 2.0 + 1e-9);
+        }
+        // Parallel to the rows, the strip holds no node: only the
+        // certification sees it.
+        if (angle == 0.0) {
+          EXPECT_TRUE(region.refined);
+        }
+      }
+      if (t > report->certified_thickness) {
+        ASSERT_FALSE(report->regions.empty());
+        EXPECT_NEAR(report->max_cusp_height, kTol + t / 2.0, 1e-9 + t / 100.0);
+      }
+    }
+  }
+}
+
+// The whole plan (machining.h) of a 100 x 100 pocket with a round island,
+// R = 5, S = 9.5: its roughing leaves slivers between the coverage grid's
+// nodes, which only the certification reports. With clear_residuals the
+// final report is empty, and dense exact sampling of the final toolpath
+// around every sliver the plain plan left finds nothing thicker than the
+// certified thickness there.
+TEST(CoverageTest, ClearResidualsRemovesTheSliversBetweenNodes) {
+  const double r = 5.0, s = 9.5;
+  Pocket pocket;
+  pocket.boundary = RectangleLoop(0, 0, 100, 100);
+  pocket.islands.push_back(CircleLoop({60.0, 45.0}, 6.0));
+  const Boundary boundary = Boundary::Build(pocket, kTol);
+  ToolpathOptions o;
+  o.tool_radius = r;
+  o.stepover = s;
+  o.tolerance = kTol;
+  const Grid grid = PlanGrid(boundary.bounds(), o, uint64_t{1} << 24);
+  auto plan = [&](bool clear, std::vector<Feature>* features) {
+    MachiningOptions m;
+    m.entry_depth = 2.0;
+    m.clear_residuals = clear;
+    absl::StatusOr<MachiningSummary> summary = GenerateMachiningPlan(
+        boundary, o, m, grid, [](OffsetLevel&&) { return true; },
+        [&](std::vector<MachiningPass>&& passes) {
+          for (const MachiningPass& p : passes) {
+            AppendPathFeatures(p.points, p.segments, p.closed, features);
+            if (p.entry.kind == EntryKind::kHelix) {
+              features->push_back(ArcFeature(p.entry.center, p.entry.radius));
+            }
+          }
+          return true;
+        });
+    EXPECT_TRUE(summary.ok()) << summary.status();
+    return summary.ok() ? summary->coverage : CoverageReport{};
+  };
+  std::vector<Feature> plain_features, cleared_features;
+  const CoverageReport plain = plan(false, &plain_features);
+  std::vector<Box> slivers;
+  for (const ResidualRegion& region : plain.regions) {
+    if (region.refined) slivers.push_back(region.bounds);
+  }
+  ASSERT_FALSE(slivers.empty());
+  const CoverageReport cleared = plan(true, &cleared_features);
+  EXPECT_TRUE(cleared.regions.empty());
+  EXPECT_EQ(cleared.residual_area, 0.0);
+  internal::FeatureIndex index(Box{{-10.0, -10.0}, {110.0, 110.0}}, 2.0 * r);
+  for (const Feature& feature : cleared_features) index.Add(feature);
+  const double h = cleared.grid.h, step = 2e-3;
+  int thick = 0;
+  for (const Box& b : slivers) {
+    for (double y = b.min.y - h; y <= b.max.y + h; y += step) {
+      for (double x = b.min.x - h; x <= b.max.x + h; x += step) {
+        const Vec2 q{x, y};
+        const double v =
+            std::min(index.Nearest(q).point.distance - r - kTol, boundary.SignedDistance(q) - r);
+        thick += v > cleared.certified_thickness / 2.0;
+      }
+    }
+  }
+  EXPECT_EQ(thick, 0);
 }
 
 TEST(CoverageTest, RejectsBadOptions) {

@@ -41,3 +41,43 @@ if(POCKETING_BUILD_TESTS)
   add_test(NAME fuzz_seed_corpus COMMAND request_fuzz_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
   set_tests_properties(fuzz_seed_corpus PROPERTIES LABELS fuzz TIMEOUT 300)
 endif()
+
+# The drawing readers' fuzzers: dxf_fuzzer.cc (ParseDxf) and svg_fuzzer.cc
+# (ParseSvg), with what they share in drawing_fuzz.h. Built the same two ways:
+#  - POCKETING_FUZZ=ON: the libFuzzer binaries dxf_fuzzer and svg_fuzzer
+#    (scripts/test.sh runs each for 45 s on corpus_dxf/ and corpus_svg/);
+#  - the normal build: dxf_fuzz_replay and svg_fuzz_replay, one ctest per file
+#    of regressions_dxf/ and regressions_svg/ (label fuzz), and one for each
+#    whole seed corpus.
+# The seeds are one options byte (see drawing_fuzz.h; 0: the defaults) and a
+# drawing: examples/*.dxf, examples/*.svg and small drawings like those of
+# tests/drawings/corpus_test.py.
+foreach(reader dxf svg)
+  add_library(pocketing_${reader}_fuzz_target STATIC ${reader}_fuzzer.cc)
+  target_include_directories(pocketing_${reader}_fuzz_target PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(pocketing_${reader}_fuzz_target PUBLIC pocketing_client_io)
+
+  if(POCKETING_FUZZ)
+    add_executable(${reader}_fuzzer ${reader}_fuzzer.cc)
+    target_include_directories(${reader}_fuzzer PRIVATE ${PROJECT_SOURCE_DIR})
+    target_link_libraries(${reader}_fuzzer PRIVATE pocketing_client_io)
+    target_link_options(${reader}_fuzzer PRIVATE -fsanitize=fuzzer)
+  endif()
+
+  if(POCKETING_BUILD_TESTS)
+    add_executable(${reader}_fuzz_replay replay_main.cc)
+    target_link_libraries(${reader}_fuzz_replay PRIVATE pocketing_${reader}_fuzz_target)
+    file(GLOB regressions CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/regressions_${reader}/*)
+    foreach(input ${regressions})
+      get_filename_component(name ${input} NAME)
+      if(name STREQUAL "README.md")
+        continue()
+      endif()
+      add_test(NAME fuzz_regression_${reader}.${name} COMMAND ${reader}_fuzz_replay ${input})
+      set_tests_properties(fuzz_regression_${reader}.${name} PROPERTIES LABELS fuzz TIMEOUT 60)
+    endforeach()
+    add_test(NAME fuzz_seed_corpus_${reader}
+      COMMAND ${reader}_fuzz_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus_${reader})
+    set_tests_properties(fuzz_seed_corpus_${reader} PROPERTIES LABELS fuzz TIMEOUT 300)
+  endif()
+endforeach()

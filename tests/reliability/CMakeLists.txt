@@ -26,3 +26,9 @@ add_dependencies(fault_test fault_client)
 pocketing_reliability_test(sigterm_load_test pocketing_load)
 target_compile_definitions(sigterm_load_test PRIVATE POCKETD_PATH="$<TARGET_FILE:pocketd>")
 add_dependencies(sigterm_load_test pocketd)
+
+# bad_drawing_test: the bad-input table for drawings (DXF, SVG): each hostile
+# drawing's outcome and the place its message names. No server: the readers.
+add_executable(bad_drawing_test bad_drawing_test.cc)
+target_link_libraries(bad_drawing_test PRIVATE pocketing_client_io GTest::gtest_main)
+gtest_discover_tests(bad_drawing_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS reliability)
