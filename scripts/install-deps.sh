@@ -30,8 +30,8 @@ PACKAGES=(
   # Drawing corpus tests: ezdxf writes DXF as another program would, shapely
   # (GEOS) checks the toolpaths independently of our readers; librecad-data's
   # part library (GPL, read by the test only) holds DXF files another CAD
-  # program wrote. python3-grpc-tools: the README's Python quick start.
-  python3-ezdxf python3-shapely librecad-data python3-grpc-tools
+  # program wrote.
+  python3-ezdxf python3-shapely librecad-data
   # Output checks.
   libxml2-utils librsvg2-bin
   # Container image build and test (ccache: the image build's compile cache;
@@ -48,7 +48,6 @@ TEST_ONLY_PACKAGES=(
   libgtest-dev libgmock-dev googletest libbenchmark-dev libdime-dev
   libpolyclipping-dev python3 python3-numpy python3-scikit-fmm python3-skimage
   python3-matplotlib python3-grpcio python3-yaml python3-ezdxf python3-shapely librecad-data
-  python3-grpc-tools
   libxml2-utils librsvg2-bin
   podman buildah debootstrap iproute2
   procps time

@@ -56,6 +56,48 @@ TEST(ExamplesTest, DrawingsGiveOnePocketWithTwoIslands) {
   EXPECT_EQ(svg->pockets[0].islands_size(), 2);
 }
 
+TEST(ExamplesTest, AsDrawnIsMachinedAsDrawn) {
+  // examples/as_drawn.dxf (written by ezdxf, examples/make_as_drawn.py): the
+  // plate's seven holes are block placements, two rectangles overlap, and a
+  // centre line is a stray.
+  absl::StatusOr<ImportedDrawing> d = ReadDxfFile(testing::ExamplePath("as_drawn.dxf"), {});
+  ASSERT_TRUE(d.ok()) << d.status();
+  ASSERT_EQ(d->pockets.size(), 4u);
+  // The plate: every INSERT and MINSERT cell an island at its insertion
+  // point with the block's radius (6, or 3 for the MINSERT row).
+  const v1::Pocket& plate = d->pockets[0];
+  ASSERT_EQ(plate.islands_size(), 7);
+  const double expected[7][3] = {{18, 18, 6}, {72, 18, 6}, {72, 42, 6}, {18, 42, 6},
+                                 {33, 30, 3}, {45, 30, 3}, {57, 30, 3}};
+  for (const auto& e : expected) {
+    bool found = false;
+    for (const v1::Loop& island : plate.islands()) {
+      // Flattened within 1e-4 of the curve: centre and radius within 2e-4.
+      const Box b = internal::PolygonBox(internal::FlattenLoop(island, 1e-4));
+      found = found || (std::abs(0.5 * (b.min.x + b.max.x) - e[0]) < 2e-4 &&
+                        std::abs(0.5 * (b.min.y + b.max.y) - e[1]) < 2e-4 &&
+                        std::abs(0.5 * b.width() - e[2]) < 2e-4);
+    }
+    EXPECT_TRUE(found) << "no island of radius " << e[2] << " at (" << e[0] << ", " << e[1] << ")";
+  }
+  // The overlapping 40 x 30 rectangles, even-odd: two L-shapes of
+  // 1200 - 20 x 15 = 900 each, the overlap cut by neither.
+  for (int k : {1, 2}) {
+    EXPECT_EQ(d->pockets[k].islands_size(), 0);
+    EXPECT_NEAR(
+        std::abs(internal::SignedArea(internal::FlattenLoop(d->pockets[k].boundary(), 1e-6))),
+        900.0, 1e-6);
+  }
+  // The rounded part; its centre line is skipped with a warning naming it.
+  EXPECT_EQ(d->pockets[3].islands_size(), 0);
+  bool warned = false;
+  for (const std::string& w : d->warnings) {
+    warned = warned || (w.find("layer CENTER") != std::string::npos &&
+                        w.find("(185, 30)") != std::string::npos);
+  }
+  EXPECT_TRUE(warned);
+}
+
 TEST(DrawingTest, RequestsForDrawingOnePerPocket) {
   ImportedDrawing drawing;
   drawing.pockets.resize(2);
