@@ -1,5 +1,5 @@
 # Benchmarks. Each prints JSON lines; bench/run.sh runs the whole suite (see
-# README.md, "Speed"). Nothing here is installed or linked into what ships.
+# docs/performance.md). Nothing here is installed or linked into what ships.
 add_executable(fmm_bench fmm_bench.cc)
 target_link_libraries(fmm_bench PRIVATE pocketing_core pocketing_fixtures)
 
@@ -9,7 +9,7 @@ target_link_libraries(accuracy_bench PRIVATE pocketing_core pocketing_fixtures)
 add_executable(speed_bench speed_bench.cc)
 target_link_libraries(speed_bench PRIVATE pocketing_core pocketing_fixtures)
 
-# The node-layout experiment of README "Speed" (not part of the suite).
+# The node-layout experiment of docs/performance.md (not part of the suite).
 add_executable(layout_probe layout_probe.cc)
 target_link_libraries(layout_probe PRIVATE pocketing_core)
 if(POCKETING_BUILD_TESTS)
@@ -20,7 +20,7 @@ if(POCKETING_BUILD_TESTS)
   endforeach()
 endif()
 
-# The queue-order experiment of README "Speed" (not part of the suite).
+# The queue-order experiment of docs/performance.md (not part of the suite).
 add_executable(order_probe order_probe.cc)
 target_link_libraries(order_probe PRIVATE pocketing_core pocketing_fixtures)
 if(POCKETING_BUILD_TESTS)

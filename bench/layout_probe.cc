@@ -1,7 +1,7 @@
 // Copyright 2026 The pocketing Authors. Licensed under the Apache License 2.0.
 //
 // layout_probe: how much of the point-source march's growth with N is the
-// node layout (issue 7, README "Speed"). It re-implements FastMarcher's axis
+// node layout (issue 7, docs/performance.md). It re-implements FastMarcher's axis
 // march (the same untidy queue, Trial-reading stencil, and prefetch eight
 // entries ahead) over nodes stored in groups of R rows: node (i, j) is at
 // (j / R)·R·W + R·i + j mod R, so a 64-byte line of values holds 8/R columns

@@ -1,7 +1,7 @@
 // Copyright 2026 The pocketing Authors. Licensed under the Apache License 2.0.
 //
 // order_probe: how much of the point-source exact march's growth with N is
-// the order its queue hands it the nodes in (issue 7, README "Speed"). It
+// the order its queue hands it the nodes in (issue 7, docs/performance.md). It
 // marches the point source with FastMarcher (kExact, or kAxis), logs the
 // order nodes became Alive (LogAliveFrom), and replays that order over fresh
 // per-node arrays of the marcher's layout (NodeLayout::Grouped: values, states,

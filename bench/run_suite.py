@@ -22,7 +22,7 @@ the programs and calls this). Measures, medians of --repeats runs:
            a running server after a fresh server's first.
 
 Writes every row (raw runs and medians) to <out>/suite.json, the figures the
-README cites to <out>/summary.json, the plots <out>/time_vs_nodes.png and
+docs/performance.md cites to <out>/summary.json, the plots <out>/time_vs_nodes.png and
 <out>/error_vs_h.png, and prints a table per group with ratios (ours / peer)
 and every target of the issue as MET or NOT MET with its numbers.
 
@@ -339,7 +339,7 @@ class Suite:
         # the ratios of same-minute runs (repeat k of scikit-fmm against
         # repeat k of ours, run back to back). The ratio of the two sides'
         # medians is printed too; on this machine it can pair one side's
-        # fast minute with the other's slow one (Speed, in the README).
+        # fast minute with the other's slow one (docs/performance.md).
         pairs = self.same_minute.get(("fig10", h), [])
 
         def same_minute(ratio):
@@ -466,7 +466,7 @@ class Suite:
                 "seconds": elapsed, "command": "bench/run.sh" + (" --smoke" if a.smoke else "")}
         with open(os.path.join(a.out, "suite.json"), "w") as f:
             json.dump({"meta": meta, "targets": targets, "rows": self.rows}, f, indent=1)
-        # The small file the README's numbers come from: medians only.
+        # The small file the numbers of docs/performance.md come from: medians only.
         keep = ("case", "scheme", "order", "mode", "h", "nodes", "init_seconds", "march_seconds",
                 "contour_seconds", "total_seconds", "first_level_seconds", "distance_seconds",
                 "seconds", "levels", "contours", "vertices", "max_error", "mean_error",

@@ -53,7 +53,7 @@
 // distances to actual boundary points whatever the order. In exchange every
 // queue operation is O(1). A bucket's order is not spatial, though: it is
 // filled while the 16-23 buckets before it are swept, so it holds that many
-// interleaved passes over the front (README.md, Speed, on what that costs a
+// interleaved passes over the front (docs/performance.md, on what that costs a
 // large grid).
 //
 // Work. When node m becomes Alive, a neighbour n re-solves only the stencil m
@@ -76,7 +76,7 @@
 // pop that on a large grid have left the cache since the front last passed.
 // Grouped, they are mostly in the node's own line of values (one column of
 // 8 rows) and state (8 columns of 8 rows), so a pop reads fewer, and the
-// march's time per node grows far less with the grid (README.md, Speed). The
+// march's time per node grows far less with the grid (docs/performance.md). The
 // arithmetic and its order are the same as row-major, so the values are too.
 // Callers see only node indices and NodeViews; slots stay inside.
 
@@ -291,7 +291,7 @@ class FastMarcher {
   // reports whether it did. A Far node's value is +inf, so it is not loaded:
   // on a large grid a Far node's line is often not in cache yet, and a load
   // that misses holds the march up where a store does not (pinned, 1.6e7-
-  // node point source, exact: 6-7% less time per node; README.md, Speed).
+  // node point source, exact: 6-7% less time per node; docs/performance.md).
   bool Offer(uint32_t slot, uint8_t state, double t) {
     if (state == kFar) {
       if (!(t < std::numeric_limits<double>::infinity())) return false;

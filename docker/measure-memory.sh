@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # measure-memory.sh: measures pocketd's peak resident memory for one job as a
-# function of the grid size, per scheme, to size a replica (see README.md,
-# "Deployment"). For each scheme and grid spacing it starts a fresh pocketd
+# function of the grid size, per scheme, to size a replica (see
+# docs/deployment.md). For each scheme and grid spacing it starts a fresh pocketd
 # (--workers=1) on a free loopback port, reads its VmHWM (peak RSS) once it
 # serves (the idle baseline), runs one job with `pocket generate --grid H`,
 # reads VmHWM again, stops the server with SIGTERM and prints one row:

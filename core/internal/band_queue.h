@@ -12,7 +12,7 @@
 // is not spatial: a fast-march update lands up to a diagonal (about 23
 // buckets of h/16) ahead, so a bucket is filled by the sweeps of the buckets
 // before it, interleaved (measured on a 4001^2 point source: 87.5% of
-// consecutive pops more than 512 cells apart; README.md, Speed).
+// consecutive pops more than 512 cells apart; docs/performance.md).
 //
 // The buckets ahead of the current one live in a ring that covers the whole
 // band (a fast-march update lands within one diagonal of the node that

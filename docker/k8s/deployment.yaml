@@ -1,5 +1,5 @@
 # pocketd Deployment: stateless replicas; each job runs on one replica, so
-# throughput grows with replicas (see README.md, "Deployment").
+# throughput grows with replicas (see docs/deployment.md).
 #
 # Sizing (measured peak RSS, docker/measure-memory.sh): about 21 MiB per
 # process plus, per running job, 14 bytes per grid node (SCHEME_EXACT; 18 on

@@ -1,5 +1,5 @@
 # Load generator (issue 8): drives a real pocketd on loopback. The short run
-# below is a ctest test (label: load); README.md ("Reliability", "Load") gives the longer
+# below is a ctest test (label: load); docs/reliability.md ("Load") gives the longer
 # command and its figures.
 add_library(pocketing_load STATIC load_client.cc pocketd_process.cc)
 target_include_directories(pocketing_load PUBLIC ${PROJECT_SOURCE_DIR})

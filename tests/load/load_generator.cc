@@ -46,7 +46,7 @@ using pocketing::load::LoadOptions;
 using pocketing::load::LoadReport;
 
 // kDefaultBytesPerNode bounds the resident memory a running job costs per
-// grid node (measured with --calibrate: see README.md ("Reliability", "Load"); the bound
+// grid node (measured with --calibrate: see docs/reliability.md ("Load"); the bound
 // leaves room above the measurement).
 constexpr double kDefaultBytesPerNode = 64.0;
 // kPerJobBytes bounds what a running or queued job holds besides its grid.
