@@ -12,6 +12,7 @@ add_library(pocketing_core STATIC
   machining.cc
   region.cc
   internal/feature_index.cc
+  internal/topology_refine.cc
   internal/node_array.cc
 )
 target_include_directories(pocketing_core PUBLIC ${PROJECT_SOURCE_DIR})

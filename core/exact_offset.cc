@@ -899,4 +899,21 @@ Contour OffsetProjector::Project(const ContourLoop& loop, double level,
   return out;
 }
 
+Contour OffsetProjector::ProjectPoints(std::span<const Vec2> points,
+                                       std::span<const uint32_t> features, double signed_area,
+                                       double level, ProjectionStats* stats) {
+  // Point k stands for a grid edge whose two nodes are both node k of a
+  // one-row grid whose node features are `features`.
+  ContourLoop loop;
+  loop.signed_area = signed_area;
+  loop.vertices.reserve(points.size());
+  for (size_t k = 0; k < points.size(); ++k) {
+    loop.vertices.push_back({points[k], static_cast<uint32_t>(k), static_cast<uint32_t>(k)});
+  }
+  Grid row;
+  row.width = static_cast<uint32_t>(points.size());
+  row.height = 1;
+  return Project(loop, level, NodeView<uint32_t>(features, row), NodeView<float>(), stats);
+}
+
 }  // namespace pocketing

@@ -79,6 +79,14 @@ class OffsetProjector {
   Contour Project(const ContourLoop& loop, double level, NodeView<uint32_t> node_features,
                   NodeView<float> node_params, ProjectionStats* stats);
 
+  // ProjectPoints is Project for a loop known only by its points (no grid
+  // edges): `features[k]` is the nearest feature of points[k] (Boundary::
+  // Nearest; lines and arcs, which need no parameter seed), and
+  // `signed_area` the loop's shoelace area (its orientation). Used for the
+  // loops of certified levels (internal/topology_refine.h).
+  Contour ProjectPoints(std::span<const Vec2> points, std::span<const uint32_t> features,
+                        double signed_area, double level, ProjectionStats* stats);
+
   OffsetProjector(OffsetProjector&&) noexcept;
   OffsetProjector& operator=(OffsetProjector&&) = delete;
   ~OffsetProjector();

@@ -13,6 +13,7 @@
 #include <span>
 #include <system_error>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -23,6 +24,7 @@
 #include "core/initialization.h"
 #include "core/internal/job_memory.h"
 #include "core/internal/level_thread.h"
+#include "core/internal/topology_refine.h"
 
 namespace pocketing {
 namespace {
@@ -335,10 +337,13 @@ class LevelBuilder {
                std::pmr::memory_resource* scratch)
       : grid_(marcher.grid()),
         marcher_(marcher),
+        boundary_(boundary),
+        tolerance_(options.tolerance),
         contour_scratch_(scratch),
         topology_scratch_(scratch) {
     if (options.scheme == Scheme::kExact) {
       projector_.emplace(boundary, grid_.h, options.tolerance, scratch);
+      certify_ = options.certify_topology;
     }
   }
 
@@ -377,11 +382,12 @@ class LevelBuilder {
     OffsetLevel level;
     level.index = index;
     level.offset = offset;
+    ProjectionStats level_stats;
     for (const ContourLoop& loop : loops) {
       Contour contour;
       if (projector_) {
         contour = projector_->Project(loop, offset, marcher_.features(), marcher_.feature_params(),
-                                      &projection_stats_);
+                                      &level_stats);
       }
       if (contour.points.size() < 3) {
         contour = Contour{};
@@ -398,6 +404,9 @@ class LevelBuilder {
                         " loop(s) the grid cut off an acute corner merged back");
       }
     }
+    if (certify_ && !level.topology_note.empty()) Certify(level, &level_stats);
+    projection_stats_.dropped_vertices += level_stats.dropped_vertices;
+    projection_stats_.unresolved_breaks += level_stats.unresolved_breaks;
     for (Contour& contour : level.contours) {
       if (index > 0) contour.parent = FindParent(previous_outers_, previous_, contour.points[0]);
     }
@@ -407,8 +416,100 @@ class LevelBuilder {
     return level;
   }
 
+  // Certify rebuilds a flagged kExact level's loops from exact evaluations
+  // (internal/topology_refine.h; docs/design/certified_topology.md, "Level
+  // topology") and clears its note, or appends why it could not. Only
+  // flagged levels come here, so the others are untouched. `stats` are the
+  // level's projection counts, replaced by the certified loops' own.
+  void Certify(OffsetLevel& level, ProjectionStats* stats) {
+    internal::RefineLimits limits;
+    limits.min_cell = tolerance_;
+    limits.chord_tolerance = tolerance_;
+    const Box box{grid_.origin, grid_.Position(grid_.width - 1, grid_.height - 1)};
+    // Squares of side h give the projection points as dense as the grid's
+    // at least. Where two consecutive points lie on pieces too far apart
+    // for it to find the break between them (a chord join), or skip a piece
+    // shorter than their spacing (a piece is then emitted off the offset,
+    // which OnOffset catches), the rebuild is tried again with squares of
+    // side h/4; failing that, the refined loops themselves are the contours
+    // (polylines through exact points of the offset, chords within the
+    // tolerance at their midpoints).
+    internal::RefineResult refined;
+    for (const double leaf : {grid_.h, grid_.h / 4.0}) {
+      refined = internal::RefineLevel(boundary_, box, leaf, level.offset, limits);
+      if (!refined.certified) {
+        absl::StrAppend(&level.topology_note, "; not certified: ", refined.note);
+        return;
+      }
+      std::vector<Contour> contours;
+      ProjectionStats certified_stats;
+      bool projected = true;
+      for (const internal::RefinedLoop& loop : refined.loops) {
+        Contour contour = projector_->ProjectPoints(loop.points, loop.features, loop.signed_area,
+                                                    level.offset, &certified_stats);
+        if (contour.points.size() < 3 || certified_stats.unresolved_breaks > 0 ||
+            certified_stats.dropped_vertices > 0 || !OnOffset(contour, level.offset)) {
+          projected = false;
+          break;
+        }
+        contour.is_hole = loop.signed_area < 0.0;
+        contours.push_back(std::move(contour));
+      }
+      if (projected) {
+        level.contours = std::move(contours);
+        level.topology_note.clear();
+        *stats = certified_stats;
+        return;
+      }
+    }
+    std::vector<Contour> contours;
+    for (internal::RefinedLoop& loop : refined.loops) {
+      Contour contour;
+      contour.is_hole = loop.signed_area < 0.0;
+      contour.points = std::move(loop.points);
+      Polyline polyline;
+      polyline.points = contour.points;
+      polyline.points.push_back(contour.points.front());
+      contour.segments.push_back(std::move(polyline));
+      if (contour.points.size() < 3 || !OnOffset(contour, level.offset)) {
+        absl::StrAppend(&level.topology_note,
+                        "; not certified: a certified loop has fewer than 3 points near (",
+                        contour.points.empty() ? 0.0 : contour.points[0].x, ", ",
+                        contour.points.empty() ? 0.0 : contour.points[0].y, ")");
+        return;
+      }
+      contours.push_back(std::move(contour));
+    }
+    level.contours = std::move(contours);
+    level.topology_note.clear();
+    *stats = ProjectionStats{};
+  }
+
+  // OnOffset checks a projected contour against the exact distance: every
+  // point within 1e-9·max(1, offset) of the offset, and every line and arc
+  // on it at its midpoint and quarter points (they are pieces of the exact
+  // offset, so to the same bound).
+  bool OnOffset(const Contour& contour, double offset) const {
+    const double bound = 1e-9 * std::max(1.0, offset);
+    auto on = [&](Vec2 p) { return std::abs(boundary_.SignedDistance(p) - offset) <= bound; };
+    for (Vec2 p : contour.points) {
+      if (!on(p)) return false;
+    }
+    for (const Segment& segment : contour.segments) {
+      if (std::holds_alternative<Polyline>(segment)) continue;
+      for (double t : {0.25, 0.5, 0.75}) {
+        const Interval domain = ParameterDomain(segment);
+        if (!on(PointAt(segment, domain.begin + t * (domain.end - domain.begin)))) return false;
+      }
+    }
+    return true;
+  }
+
   const Grid grid_;
   const FastMarcher& marcher_;
+  const Boundary& boundary_;
+  double tolerance_;
+  bool certify_ = false;
   std::optional<OffsetProjector> projector_;
   ProjectionStats projection_stats_;
   ContourScratch contour_scratch_;

@@ -70,6 +70,12 @@ struct ToolpathOptions {
   // UINT64_MAX: never). The levels and the summary's counts are the same
   // either way; the sink is always called on the calling thread.
   uint64_t level_thread_nodes = uint64_t{1} << 18;
+  // certify_topology: for kExact, a level the grid leaves in doubt
+  // (OffsetLevel::topology_unresolved) is rebuilt from exact evaluations of
+  // the distance (docs/design/certified_topology.md, "Level topology"); off,
+  // it keeps the grid's loops and the flag. Levels not in doubt are the
+  // same either way, bit for bit; the grid schemes ignore it.
+  bool certify_topology = true;
 };
 
 // Contour is one closed toolpath loop of a level.
@@ -95,9 +101,20 @@ struct OffsetLevel {
   uint32_t index = 0;   // 0 for the first level (offset R)
   double offset = 0.0;  // R + index·S
   std::vector<Contour> contours;
-  // topology_unresolved is set when the grid may be too coarse to decide
-  // which loops this level has (a feature of the level narrower than about
-  // 2h); `topology_note` then says where.
+  // topology_unresolved is set when the loops of this level may not be
+  // those of the exact offset; `topology_note` then says where and why.
+  // The grid schemes set it where the grid may be too coarse to decide (a
+  // feature of the level narrower than about 2h: a pinch within a cell, a
+  // loop smaller than 2h, loops within 2h, an acute corner cut off). kExact
+  // rebuilds such a level from exact evaluations (ToolpathOptions::
+  // certify_topology) and clears the flag when the rebuilt loops are
+  // certified: the level then has exactly the exact offset's loops, every
+  // vertex on it to ~1e-12 relative, and no chord joins. It keeps the flag
+  // (the note then ends in "not certified: ...") only where a feature of
+  // the level is below the request's tolerance (the level within about
+  // `tolerance` of a critical value of the distance: a pinch or a peak), a
+  // spline is near, or the rebuild would exceed its work bound (2^21
+  // squares, one exact distance each, or 2^26 feature distances per level).
   bool topology_unresolved = false;
   std::string topology_note;
 };

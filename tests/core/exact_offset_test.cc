@@ -36,10 +36,12 @@ struct Job {
   std::vector<OffsetLevel> levels;
 };
 
-Job RunExact(const Pocket& pocket, double r, double s, double h, double tolerance = 1e-3) {
+Job RunExact(const Pocket& pocket, double r, double s, double h, double tolerance = 1e-3,
+             bool certify_topology = true) {
   Job job;
   ToolpathOptions o;
   o.scheme = Scheme::kExact;
+  o.certify_topology = certify_topology;
   o.tool_radius = r;
   o.stepover = s;
   o.grid_resolution = h;
@@ -390,20 +392,38 @@ TEST(ExactOffsetTest, ChordToleranceIsRespected) {
   }
 }
 
-TEST(ExactOffsetTest, NarrowNeckIsReportedAsUnresolved) {
+TEST(ExactOffsetTest, NarrowNeckIsCertifiedFromExactDistances) {
   // The dumbbell's 20-wide neck closes at offset 10. At h = 2 the level at
-  // 9.5 passes the neck with a gap of 1 < 2h: reported. The level at 4
-  // (gap 12) is not.
+  // 9.5 passes the neck with a gap of 1 < 2h: the grid cannot tell (with
+  // certification off it is reported), the exact rebuild can: one loop
+  // through the neck, on the offset. The level at 4 (gap 12) is not in
+  // doubt; 15 (the neck closed) is two loops.
   Pocket p;
   const Vec2 pts[] = {{0, 0},     {100, 0},   {100, 40}, {140, 40}, {140, 0},   {240, 0},
                       {240, 100}, {140, 100}, {140, 60}, {100, 60}, {100, 100}, {0, 100}};
   for (int k = 0; k < 12; ++k) p.boundary.segments.push_back(Line{pts[k], pts[(k + 1) % 12]});
+  const Job grid_only = RunExact(p, 4, 5.5, 2.0, 1e-3, /*certify_topology=*/false);
+  ASSERT_GE(grid_only.levels.size(), 2u);
+  EXPECT_FALSE(grid_only.levels[0].topology_unresolved) << grid_only.levels[0].topology_note;
+  EXPECT_TRUE(grid_only.levels[1].topology_unresolved);
+  EXPECT_NE(grid_only.levels[1].topology_note.find("within 2h"), std::string::npos)
+      << grid_only.levels[1].topology_note;
   const Job job = RunExact(p, 4, 5.5, 2.0);
-  ASSERT_GE(job.levels.size(), 2u);
-  EXPECT_FALSE(job.levels[0].topology_unresolved) << job.levels[0].topology_note;
-  EXPECT_TRUE(job.levels[1].topology_unresolved);
-  EXPECT_NE(job.levels[1].topology_note.find("within 2h"), std::string::npos)
-      << job.levels[1].topology_note;
+  ASSERT_GE(job.levels.size(), 3u);
+  EXPECT_FALSE(job.levels[1].topology_unresolved) << job.levels[1].topology_note;
+  EXPECT_EQ(job.levels[1].contours.size(), 1u);
+  EXPECT_EQ(job.levels[2].contours.size(), 2u);
+  // The dumbbell's exact distance: the nearest of its twelve edges.
+  const auto phi = [&pts](Vec2 q) {
+    double d = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < 12; ++k) {
+      d = std::min(d, ClosestPoint(Segment{Line{pts[k], pts[(k + 1) % 12]}}, q).distance);
+    }
+    return d;
+  };
+  for (const Contour& c : job.levels[1].contours) {
+    for (Vec2 q : c.points) EXPECT_NEAR(phi(q), 9.5, 1e-9);
+  }
 }
 
 }  // namespace

@@ -583,5 +583,381 @@ TEST(ToolpathTest, ChooseGridResolutionRespectsTheNodeLimit) {
   EXPECT_LE(g.node_count(), 10000u);
 }
 
+// ---------------------------------------------------------------------------
+// Certified topology for kExact (docs/design/certified_topology.md, "Level
+// topology").
+
+// RasterField is the exact signed distance sampled on a square raster: the
+// independent check of a level's loop count.
+struct RasterField {
+  Box box;
+  double step = 0.0;
+  int nx = 0, ny = 0;
+  std::vector<double> phi;
+};
+
+RasterField SampleField(const Boundary& boundary, double step) {
+  RasterField f;
+  f.box = boundary.bounds().Inflated(2.0 * step);
+  f.step = step;
+  f.nx = static_cast<int>(std::ceil(f.box.width() / step)) + 1;
+  f.ny = static_cast<int>(std::ceil(f.box.height() / step)) + 1;
+  f.phi.resize(static_cast<size_t>(f.nx) * f.ny);
+  for (int j = 0; j < f.ny; ++j) {
+    for (int i = 0; i < f.nx; ++i) {
+      f.phi[static_cast<size_t>(j) * f.nx + i] =
+          boundary.SignedDistance({f.box.min.x + i * step, f.box.min.y + j * step});
+    }
+  }
+  return f;
+}
+
+// RasterLoops is what the raster sees of {phi = level}: the components of
+// {phi >= level} (8-connected) and the bounded components of {phi < level}
+// (4-connected; the raster's border is outside the pocket, so the one
+// touching it is the unbounded one), the complementary pair for which
+// digital components and their boundaries agree. `thin` is set when some
+// component has no node more than one step from the level: it may be a
+// piece of a sliver the raster breaks (the tip of an acute offset corner)
+// rather than a loop of its own, so the count is not to be trusted.
+struct RasterLoops {
+  int count = 0;
+  bool thin = false;
+};
+
+RasterLoops CountRasterLoops(const RasterField& f, double level) {
+  std::vector<uint8_t> seen(f.phi.size(), 0);
+  RasterLoops loops;
+  std::vector<int> stack;
+  for (int side = 0; side < 2; ++side) {
+    const bool above = side == 0;
+    for (size_t start = 0; start < f.phi.size(); ++start) {
+      if (seen[start] || (f.phi[start] >= level) != above) continue;
+      seen[start] = 1;
+      stack.assign(1, static_cast<int>(start));
+      bool bounded = true;
+      double farthest = 0.0;  // from the level, on the component's side
+      while (!stack.empty()) {
+        const int n = stack.back();
+        stack.pop_back();
+        farthest = std::max(farthest, std::abs(f.phi[n] - level));
+        const int i = n % f.nx, j = n / f.nx;
+        if (i == 0 || j == 0 || i == f.nx - 1 || j == f.ny - 1) bounded = false;
+        for (int dj = -1; dj <= 1; ++dj) {
+          for (int di = -1; di <= 1; ++di) {
+            if ((di == 0 && dj == 0) || (!above && di != 0 && dj != 0)) continue;
+            const int ii = i + di, jj = j + dj;
+            if (ii < 0 || jj < 0 || ii >= f.nx || jj >= f.ny) continue;
+            const int m = jj * f.nx + ii;
+            if (seen[m] || (f.phi[m] >= level) != above) continue;
+            seen[m] = 1;
+            stack.push_back(m);
+          }
+        }
+      }
+      if (above || bounded) {
+        ++loops.count;
+        if (farthest <= f.step) loops.thin = true;
+      }
+    }
+  }
+  return loops;
+}
+
+struct CertifiedRun {
+  JobRun run;
+  int flagged = 0;
+  int certified = 0;                    // levels flagged without certification that are not now
+  double max_error = 0.0;               // vertices, over the levels not in doubt
+  double max_chord = 0.0;               // chord midpoints, over the rebuilt levels
+  std::vector<double> below_tolerance;  // offsets left in doubt for a feature below it
+};
+
+// RunCertified runs kExact with and without certification and checks that
+// the levels the grid did not doubt are identical, bit for bit.
+CertifiedRun RunCertified(const Pocket& pocket, ToolpathOptions o) {
+  CertifiedRun c;
+  o.scheme = Scheme::kExact;
+  o.certify_topology = false;
+  const JobRun plain = Generate(pocket, o);
+  o.certify_topology = true;
+  c.run = Generate(pocket, o);
+  EXPECT_TRUE(plain.status.ok() && c.run.status.ok());
+  EXPECT_EQ(plain.levels.size(), c.run.levels.size());
+  const Boundary boundary = Boundary::Build(pocket, o.tolerance);
+  for (size_t k = 0; k < std::min(plain.levels.size(), c.run.levels.size()); ++k) {
+    const OffsetLevel& before = plain.levels[k];
+    const OffsetLevel& after = c.run.levels[k];
+    if (after.topology_unresolved) {
+      // Only a feature below the tolerance may stay in doubt (the caller
+      // checks that it is real).
+      if (after.topology_note.find("below the tolerance") != std::string::npos) {
+        c.below_tolerance.push_back(after.offset);
+      } else {
+        ++c.flagged;
+      }
+    }
+    if (before.topology_unresolved && !after.topology_unresolved) ++c.certified;
+    if (!before.topology_unresolved) {
+      EXPECT_FALSE(after.topology_unresolved);
+      EXPECT_EQ(before.topology_note, after.topology_note);
+      EXPECT_EQ(before.contours.size(), after.contours.size()) << "level " << k;
+      for (size_t i = 0; i < std::min(before.contours.size(), after.contours.size()); ++i) {
+        EXPECT_EQ(before.contours[i].points, after.contours[i].points) << "level " << k;
+        // Parents index the previous level, which certification may have
+        // rebuilt.
+        if (k == 0 || !plain.levels[k - 1].topology_unresolved) {
+          EXPECT_EQ(before.contours[i].parent, after.contours[i].parent) << "level " << k;
+        }
+      }
+    }
+    for (const Contour& contour : after.contours) {
+      if (after.topology_unresolved) break;
+      for (size_t i = 0; i < contour.points.size(); ++i) {
+        const Vec2 p = contour.points[i];
+        const Vec2 q = contour.points[(i + 1) % contour.points.size()];
+        c.max_error = std::max(c.max_error, std::abs(boundary.SignedDistance(p) - after.offset));
+        if (before.topology_unresolved) {  // rebuilt; the grid's own chords are not checked
+          c.max_chord = std::max(c.max_chord,
+                                 std::abs(boundary.SignedDistance(Lerp(p, q, 0.5)) - after.offset));
+        }
+      }
+    }
+  }
+  return c;
+}
+
+// ExpectRasterCounts checks every level's loop count against the raster,
+// where the raster can be trusted: the same count at level - margin, level
+// and level + margin (away from a critical value) and no thin component.
+// Returns how many levels it compared.
+int ExpectRasterCounts(const JobRun& run, const RasterField& field, double margin,
+                       const std::string& what) {
+  int compared = 0;
+  for (const OffsetLevel& level : run.levels) {
+    if (level.topology_unresolved) continue;
+    const RasterLoops at = CountRasterLoops(field, level.offset);
+    const RasterLoops below = CountRasterLoops(field, level.offset - margin);
+    const RasterLoops above = CountRasterLoops(field, level.offset + margin);
+    if (at.thin || below.count != at.count || above.count != at.count) continue;
+    ++compared;
+    EXPECT_EQ(static_cast<int>(level.contours.size()), at.count)
+        << what << " level " << level.index << " offset " << level.offset;
+  }
+  return compared;
+}
+
+// ThreeIslands is a circle of radius 100 with three circular islands of
+// radius 11.6714 at distance 45 from its centre, 120 degrees apart. The
+// islands' offsets meet the wall's at (100 - 45 - rho)/2 = 21.66 and each
+// other at (45·sqrt(3) - 2·rho)/2 = 27.3 (the pinch; the necks close at the
+// midpoints between island centres, 22.5 from the pocket's centre).
+constexpr double kThreeIslandRho = 11.6714;
+Pocket ThreeIslands() {
+  Pocket p;
+  p.boundary = CircleLoop({0, 0}, 100);
+  for (int k = 0; k < 3; ++k) {
+    const double a = std::numbers::pi / 2 + k * 2 * std::numbers::pi / 3;
+    p.islands.push_back(CircleLoop({45 * std::cos(a), 45 * std::sin(a)}, kThreeIslandRho));
+  }
+  return p;
+}
+
+TEST(ToolpathCertifiedTest, ThreeIslandsPinchHasTheExactOffsetsLoops) {
+  const double pinch = (45.0 * std::sqrt(3.0) - 2.0 * kThreeIslandRho) / 2.0;
+  const Pocket pocket = ThreeIslands();
+  const RasterField field = SampleField(Boundary::Build(pocket, kDefaultTolerance), 0.2);
+  for (double h : {2.0, 1.0}) {
+    const ToolpathOptions o = Options(Scheme::kExact, 3, 4, h);
+    const CertifiedRun c = RunCertified(pocket, o);
+    const std::string what = absl::StrCat("h = ", h);
+    // Levels 3 + 4k: 27 is 0.3 below the pinch (one loop: the centre joined
+    // to the three lobes by necks 0.6 wide), 31 above it (four loops).
+    ASSERT_GE(c.run.levels.size(), 8u) << what;
+    ASSERT_NEAR(c.run.levels[6].offset, pinch - 0.3, 1e-3);
+    EXPECT_EQ(c.run.levels[6].contours.size(), 1u) << what << c.run.levels[6].topology_note;
+    EXPECT_EQ(c.run.levels[7].contours.size(), 4u) << what << c.run.levels[7].topology_note;
+    EXPECT_EQ(c.flagged, 0) << what;
+    EXPECT_TRUE(c.below_tolerance.empty()) << what;
+    EXPECT_GT(c.certified, 0) << what;
+    EXPECT_LE(c.max_error, 1e-9) << what;
+    EXPECT_LE(c.max_chord, 1.0001 * kDefaultTolerance) << what;
+    EXPECT_GT(ExpectRasterCounts(c.run, field, 0.1, what), 6) << what;
+  }
+}
+
+// TwoCircleNeck is the union of two discs of radius 40 about (-30, 0) and
+// (30, 0): two arcs meeting at concave corners (0, ±sqrt(700)). The
+// distance at the origin is sqrt(700) (to the corners), a saddle: below it
+// the level is one loop, above it two.
+Pocket TwoCircleNeck() {
+  const double y = std::sqrt(700.0), a = std::atan2(y, 30.0);
+  Pocket p;
+  p.boundary.segments.push_back(
+      Arc{{30, 0}, 40, std::numbers::pi - a, -(2 * std::numbers::pi - 2 * a)});
+  p.boundary.segments.push_back(Arc{{-30, 0}, 40, -a, -(2 * std::numbers::pi - 2 * a)});
+  return p;
+}
+
+TEST(ToolpathCertifiedTest, TwoCircleNeckSplitsAtTheSaddle) {
+  const double saddle = std::sqrt(700.0);
+  const Pocket pocket = TwoCircleNeck();
+  for (double below : {0.3, 0.05}) {
+    for (double h : {2.0, 1.0}) {
+      // Levels saddle - below, saddle + below, ...
+      ToolpathOptions o = Options(Scheme::kExact, saddle - below, 2 * below, h);
+      o.max_levels = 2;
+      const CertifiedRun c = RunCertified(pocket, o);
+      const std::string what = absl::StrCat("h = ", h, " below = ", below);
+      ASSERT_EQ(c.run.levels.size(), 2u) << what;
+      EXPECT_EQ(c.run.levels[0].contours.size(), 1u) << what << c.run.levels[0].topology_note;
+      EXPECT_EQ(c.run.levels[1].contours.size(), 2u) << what << c.run.levels[1].topology_note;
+      EXPECT_EQ(c.flagged, 0) << what;
+      EXPECT_TRUE(c.below_tolerance.empty()) << what;
+      EXPECT_LE(c.max_error, 1e-9) << what;
+      EXPECT_LE(c.max_chord, 1.0001 * kDefaultTolerance) << what;
+    }
+  }
+}
+
+TEST(ToolpathCertifiedTest, SmallLateLoopIsPresentOnTheOffset) {
+  // Levels 3.5 + 4k in a circle of radius 100: the last, 99.5, is a circle
+  // of radius 0.5, smaller than 2h.
+  Pocket p;
+  p.boundary = CircleLoop({0.3, 0.1}, 100);
+  for (double h : {2.0, 1.0}) {
+    const CertifiedRun c = RunCertified(p, Options(Scheme::kExact, 3.5, 4, h));
+    const std::string what = absl::StrCat("h = ", h);
+    ASSERT_EQ(c.run.levels.size(), 25u) << what;
+    const OffsetLevel& last = c.run.levels.back();
+    ASSERT_EQ(last.contours.size(), 1u) << what;
+    EXPECT_FALSE(last.topology_unresolved) << what << last.topology_note;
+    double radius_error = 0.0;
+    for (Vec2 q : last.contours[0].points) {
+      radius_error = std::max(radius_error, std::abs(Distance(q, {0.3, 0.1}) - 0.5));
+    }
+    EXPECT_LE(radius_error, 1e-9) << what;
+    EXPECT_NEAR(std::abs(SignedArea(last.contours[0].points)), std::numbers::pi * 0.25, 0.01);
+    EXPECT_EQ(c.flagged, 0) << what;
+    EXPECT_TRUE(c.below_tolerance.empty()) << what;
+  }
+}
+
+// StarWithIslands is a seeded random star polygon (radius 60 to 100) with
+// small polygonal and circular islands.
+Pocket StarWithIslands(uint32_t seed) {
+  uint64_t state = seed * 0x9E3779B97F4A7C15ull + 1;
+  auto uniform = [&state]() {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) / static_cast<double>(uint64_t{1} << 53);
+  };
+  Pocket p;
+  const int n = 9 + static_cast<int>(uniform() * 8);
+  std::vector<Vec2> v;
+  for (int k = 0; k < n; ++k) {
+    const double a = 2 * std::numbers::pi * (k + 0.3 * uniform()) / n;
+    const double r = 60 + 40 * uniform();
+    v.push_back({r * std::cos(a), r * std::sin(a)});
+  }
+  for (int k = 0; k < n; ++k) p.boundary.segments.push_back(Line{v[k], v[(k + 1) % n]});
+  // Islands on a ring of radius 30: a circle and a triangle.
+  const double a0 = 2 * std::numbers::pi * uniform();
+  p.islands.push_back(CircleLoop({30 * std::cos(a0), 30 * std::sin(a0)}, 4 + 4 * uniform()));
+  const double a1 = a0 + std::numbers::pi * (0.6 + 0.8 * uniform());
+  const Vec2 c1{30 * std::cos(a1), 30 * std::sin(a1)};
+  Loop tri;
+  Vec2 corner[3];
+  for (int k = 0; k < 3; ++k) {
+    const double b = 2 * std::numbers::pi * k / 3 + uniform();
+    corner[k] = c1 + Vec2{6 * std::cos(b), 6 * std::sin(b)};
+  }
+  for (int k = 0; k < 3; ++k) tri.segments.push_back(Line{corner[k], corner[(k + 1) % 3]});
+  p.islands.push_back(tri);
+  return p;
+}
+
+TEST(ToolpathCertifiedTest, Fig10LevelsNotInDoubtAreUnchanged) {
+  // RunCertified compares every level the grid does not doubt, vertex by
+  // vertex, with certification off. R 11, S 22 at h = 1 has no level in
+  // doubt; R 5, S 9.5 has two: 62 (loops within 2h) is certified, and 100
+  // passes exactly through (400, 400), equidistant (100) from the top wall,
+  // the right wall and the right island's top: a critical point of the
+  // distance, where the level's loops touch. That one must stay in doubt.
+  const CertifiedRun plain =
+      RunCertified(testing::Fig10Pocket(), Options(Scheme::kExact, 11, 22, 1));
+  EXPECT_EQ(plain.certified, 0);
+  EXPECT_EQ(plain.flagged, 0);
+  EXPECT_TRUE(plain.below_tolerance.empty());
+  const CertifiedRun c = RunCertified(testing::Fig10Pocket(), Options(Scheme::kExact, 5, 9.5, 1));
+  EXPECT_EQ(c.certified, 1);
+  EXPECT_EQ(c.flagged, 0);
+  ASSERT_EQ(c.below_tolerance.size(), 1u);
+  EXPECT_EQ(c.below_tolerance[0], 100.0);
+  EXPECT_LE(c.max_error, 1e-9);
+  EXPECT_LE(c.max_chord, 1.0001 * kDefaultTolerance);
+}
+
+TEST(ToolpathCertifiedTest, ExampleFig10JobKeepsItsLevelsAndCertifiesThePinch) {
+  // examples/fig10_two_islands.json (R 11, S 22, h 1; islands at opposite
+  // corners): 3, 3, 3, 2, 2, 2, 2 contours (examples/README.md). The grid
+  // doubts 77 (the corridor between the islands' corners closed at 70.7,
+  // leaving a pinch cell); certified, its two loops stay two, on the offset,
+  // and every other level is the grid's, vertex for vertex.
+  Pocket p;
+  p.boundary = RectangleLoop(0, 0, 500, 500);
+  p.islands.push_back(RectangleLoop(100, 300, 200, 400));
+  p.islands.push_back(RectangleLoop(300, 100, 400, 200));
+  const CertifiedRun c = RunCertified(p, Options(Scheme::kExact, 11, 22, 1));
+  std::vector<size_t> counts;
+  for (const OffsetLevel& level : c.run.levels) counts.push_back(level.contours.size());
+  EXPECT_EQ(counts, (std::vector<size_t>{3, 3, 3, 2, 2, 2, 2}));
+  EXPECT_EQ(c.certified, 1);
+  EXPECT_EQ(c.flagged, 0);
+  EXPECT_TRUE(c.below_tolerance.empty());
+  EXPECT_LE(c.max_error, 1e-9);
+  EXPECT_LE(c.max_chord, 1.0001 * kDefaultTolerance);
+}
+
+TEST(ToolpathCertifiedTest, RandomStarsWithIslandsHaveTheRastersLoopCounts) {
+  int compared = 0, certified = 0, polylines = 0;
+  for (uint32_t seed = 1; seed <= 6; ++seed) {
+    const Pocket pocket = StarWithIslands(seed);
+    const RasterField field = SampleField(Boundary::Build(pocket, kDefaultTolerance), 0.25);
+    for (double h : {3.0, 1.5, 0.75}) {
+      const CertifiedRun c = RunCertified(pocket, Options(Scheme::kExact, 3, 5, h));
+      const std::string what = absl::StrCat("seed ", seed, " h = ", h);
+      EXPECT_EQ(c.flagged, 0) << what;
+      EXPECT_LE(c.max_error, 1e-9) << what;
+      EXPECT_LE(c.max_chord, 1.0001 * kDefaultTolerance) << what;
+      // A level left in doubt must be near a critical value of the distance
+      // (a pinch or a peak within the tolerance): the raster's count changes
+      // across it.
+      for (double offset : c.below_tolerance) {
+        EXPECT_NE(CountRasterLoops(field, offset - 0.15).count,
+                  CountRasterLoops(field, offset + 0.15).count)
+            << what << " offset " << offset;
+      }
+      certified += c.certified;
+      compared += ExpectRasterCounts(c.run, field, 0.15, what);
+      // Lines and arcs only: a polyline is a certified level whose loops the
+      // projection could not turn into pieces (the refined points are kept).
+      for (const OffsetLevel& level : c.run.levels) {
+        bool polyline = false;
+        for (const Contour& contour : level.contours) {
+          for (const Segment& segment : contour.segments) {
+            polyline |= std::holds_alternative<Polyline>(segment);
+          }
+        }
+        polylines += polyline;
+      }
+    }
+  }
+  std::printf(
+      "random stars: %d levels compared with the raster, %d certified (%d kept as polylines)\n",
+      compared, certified, polylines);
+  EXPECT_GT(compared, 100);
+  EXPECT_GT(certified, 10);
+}
+
 }  // namespace
 }  // namespace pocketing
