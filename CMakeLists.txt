@@ -23,10 +23,11 @@ option(POCKETING_FUZZ "Build the libFuzzer target request_fuzzer (clang++)" OFF)
 # in a user's default build, where a newer compiler's new warning must not
 # stop the build.
 option(POCKETING_WERROR "Treat compiler warnings as errors" OFF)
-add_compile_options(-Wall -Wextra)
+set(POCKETING_WARNING_FLAGS -Wall -Wextra)
 if(POCKETING_WERROR)
-  add_compile_options(-Werror)
+  list(APPEND POCKETING_WARNING_FLAGS -Werror)
 endif()
+add_compile_options(${POCKETING_WARNING_FLAGS})
 if(POCKETING_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "POCKETING_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++")
