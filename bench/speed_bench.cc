@@ -8,7 +8,9 @@
 //    "nodes":4020025,"init_seconds":..,"march_seconds":..,"contour_seconds":..,
 //    "total_seconds":..,"total_cpu_seconds":..,"first_level_seconds":..,
 //    "levels":5,"contours":..,"vertices":..,"max_error":..,"mean_error":..,
-//    "peak_rss_bytes":..,"baseline_rss_bytes":..,"bytes_per_node":..}
+//    "peak_rss_bytes":..,"baseline_rss_bytes":..,"bytes_per_node":..,
+//    "certified_levels":..,"certify_squares":..,"certify_distances":..,
+//    "certify_seconds":..}
 //
 // Cases:
 //  - point_source: the paper's section 3.4.2 problem (a point at the centre
@@ -94,6 +96,11 @@ struct Measure {
   double max_error = 0.0, mean_error = 0.0;
   uint64_t marched = 0;
   int warnings = 0;
+  // The exact topology certificate (kExact): levels decided, squares,
+  // feature distances and seconds (within contour).
+  uint32_t certified_levels = 0;
+  uint64_t certify_squares = 0, certify_distances = 0;
+  double certify = 0.0;
 };
 
 Measure RunPointSource(Scheme scheme, uint32_t side) {
@@ -192,6 +199,10 @@ Measure RunPocket(const std::string& name, Scheme scheme, double h, bool one_thr
   m.contour = summary->contour_seconds;
   m.marched = summary->marched_nodes;
   m.warnings = static_cast<int>(summary->warnings.size());
+  m.certified_levels = summary->certified_levels;
+  m.certify_squares = summary->certify_squares;
+  m.certify_distances = summary->certify_distances;
+  m.certify = summary->certify_seconds;
   m.mean_error = m.vertices ? error_sum / static_cast<double>(m.vertices) : 0.0;
   return m;
 }
@@ -255,13 +266,16 @@ int Main(int argc, char** argv) {
       "\"contour_seconds\":%.6g,\"total_seconds\":%.6g,\"total_cpu_seconds\":%.6g,"
       "\"first_level_seconds\":%.6g,\"levels\":%u,\"contours\":%llu,\"vertices\":%llu,"
       "\"max_error\":%.4g,\"mean_error\":%.4g,\"warnings\":%d,\"peak_rss_bytes\":%.0f,"
-      "\"baseline_rss_bytes\":%.0f,\"bytes_per_node\":%.4g}\n",
+      "\"baseline_rss_bytes\":%.0f,\"bytes_per_node\":%.4g,\"certified_levels\":%u,"
+      "\"certify_squares\":%llu,\"certify_distances\":%llu,\"certify_seconds\":%.6g}\n",
       m.case_name.c_str(), SchemeName(m.scheme), m.h, static_cast<unsigned long long>(m.nodes),
       static_cast<unsigned long long>(m.marched), m.init, m.march, m.contour, m.total, m.cpu,
       m.first_level, m.levels, static_cast<unsigned long long>(m.contours),
       static_cast<unsigned long long>(m.vertices), m.max_error, m.mean_error, m.warnings,
       1024.0 * static_cast<double>(peak_kb), 1024.0 * static_cast<double>(baseline_kb),
-      extra / static_cast<double>(std::max<uint64_t>(1, m.nodes)));
+      extra / static_cast<double>(std::max<uint64_t>(1, m.nodes)), m.certified_levels,
+      static_cast<unsigned long long>(m.certify_squares),
+      static_cast<unsigned long long>(m.certify_distances), m.certify);
   return 0;
 }
 

@@ -850,6 +850,7 @@ absl::StatusOr<OffsetLevel> SingleLevel(const Boundary& boundary, const Toolpath
   o.max_levels = 1;
   OffsetLevel level;
   level.offset = offset;
+  level.contour_offset = offset;
   absl::StatusOr<ToolpathSummary> part = GenerateToolpath(
       boundary, o, grid,
       [&level](OffsetLevel&& l) {

@@ -9,9 +9,11 @@
 #include <limits>
 #include <memory>
 #include <memory_resource>
+#include <numbers>
 #include <optional>
 #include <span>
 #include <system_error>
+#include <unordered_map>
 #include <utility>
 #include <variant>
 #include <vector>
@@ -143,6 +145,27 @@ int DropEnclosedDuplicates(std::vector<Contour>& contours) {
   contours = std::move(kept);
   return dropped;
 }
+
+// CertifyStats counts a kExact job's exact rebuilds (LevelBuilder::Certify
+// and Verify): the levels rebuilt because the grid was in doubt, the levels
+// checked although it was not, how many of those were replaced (and the
+// first of each kind), and the rebuilds' squares, feature distances and
+// time.
+struct CertifyStats {
+  uint32_t rebuilt = 0;
+  uint32_t verified = 0;
+  uint32_t corrected = 0;  // the grid had other loops
+  std::string corrected_example;
+  uint32_t rejoined = 0;  // the same loops, but the projection joined pieces by chords
+  std::string rejoined_example;
+  uint32_t stray_levels = 0;  // kept, but a contour strays past 2·tolerance
+  double stray = 0.0;         // the farthest
+  uint32_t nudged = 0;        // loops from an offset within tolerance/2 below (Nudge)
+  std::string nudged_example;
+  uint64_t squares = 0;
+  uint64_t measurements = 0;
+  double seconds = 0.0;
+};
 
 // TopologyScratch is TopologyDoubt's memory, kept from one level to the
 // next so that it is allocated (and its pages faulted in) once per job.
@@ -344,6 +367,7 @@ class LevelBuilder {
     if (options.scheme == Scheme::kExact) {
       projector_.emplace(boundary, grid_.h, options.tolerance, scratch);
       certify_ = options.certify_topology;
+      max_squares_ = options.certify_max_squares;
     }
   }
 
@@ -372,9 +396,29 @@ class LevelBuilder {
     return level;
   }
 
-  // seconds is the time spent in Near and WholeGrid.
+  // Beyond builds level `index` at `offset`, above every grid node (the
+  // march is done), from the exact rebuild alone: phi can exceed the
+  // largest node value by up to h/sqrt(2) between nodes, so a small loop
+  // there is invisible to the grid. Returns the level when the rebuild
+  // certifies loops, nullopt when it certifies that there are none, and
+  // nullopt with `note` set when it cannot tell (kExact with
+  // certify_topology only).
+  std::optional<OffsetLevel> Beyond(uint32_t index, double offset, std::string* note) {
+    const Clock::time_point start = Clock::now();
+    OffsetLevel level = Finish(index, offset, {}, ContourStats{});
+    seconds_ += SecondsSince(start);
+    if (level.topology_unresolved) {
+      *note = level.topology_note;
+      return std::nullopt;
+    }
+    if (level.contours.empty()) return std::nullopt;
+    return level;
+  }
+
+  // seconds is the time spent in Near, WholeGrid and Beyond.
   double seconds() const { return seconds_; }
   const ProjectionStats& projection_stats() const { return projection_stats_; }
+  const CertifyStats& certify_stats() const { return certify_stats_; }
 
  private:
   OffsetLevel Finish(uint32_t index, double offset, const std::vector<ContourLoop>& loops,
@@ -382,6 +426,7 @@ class LevelBuilder {
     OffsetLevel level;
     level.index = index;
     level.offset = offset;
+    level.contour_offset = offset;
     ProjectionStats level_stats;
     for (const ContourLoop& loop : loops) {
       Contour contour;
@@ -404,7 +449,13 @@ class LevelBuilder {
                         " loop(s) the grid cut off an acute corner merged back");
       }
     }
-    if (certify_ && !level.topology_note.empty()) Certify(level, &level_stats);
+    if (certify_) {
+      if (!level.topology_note.empty()) {
+        Certify(level, &level_stats);
+      } else {
+        Verify(level, &level_stats);
+      }
+    }
     projection_stats_.dropped_vertices += level_stats.dropped_vertices;
     projection_stats_.unresolved_breaks += level_stats.unresolved_breaks;
     for (Contour& contour : level.contours) {
@@ -418,14 +469,257 @@ class LevelBuilder {
 
   // Certify rebuilds a flagged kExact level's loops from exact evaluations
   // (internal/topology_refine.h; docs/design/certified_topology.md, "Level
-  // topology") and clears its note, or appends why it could not. Only
-  // flagged levels come here, so the others are untouched. `stats` are the
-  // level's projection counts, replaced by the certified loops' own.
+  // topology") and clears its note, or appends why it could not. `stats`
+  // are the level's projection counts, replaced by the certified loops' own.
   void Certify(OffsetLevel& level, ProjectionStats* stats) {
+    internal::RefineResult refined = Refine(level.offset, grid_.h);
+    ++certify_stats_.rebuilt;
+    if (!refined.certified) {
+      if (Nudge(level, refined.note, stats)) return;
+      absl::StrAppend(&level.topology_note, "; not certified: ", refined.note);
+      return;
+    }
+    Adopt(level, level.offset, std::move(refined), stats);
+  }
+
+  // Nudge handles a level the rebuild cannot certify because it lies
+  // within the tolerance of a critical value of the distance (a pinch or a
+  // peak: `note` says "below the tolerance"), which real parts often have
+  // exactly (a gap of one tool diameter). Its loops are then taken from the
+  // offset L - delta, delta = tolerance/2 (then tolerance/4), certified with
+  // squares down to tolerance/8: every vertex within delta of the offset L,
+  // as the tolerance allows, and on the side that cuts more ({phi >= L -
+  // delta} holds {phi >= L}: a neck that closes at L is still passed
+  // through, a peak just above L still gets its loop). The level's
+  // contour_offset says which offset the contours lie on. False (nothing
+  // changed) when the note is another reason or neither offset certifies.
+  bool Nudge(OffsetLevel& level, const std::string& note, ProjectionStats* stats) {
+    if (note.find("below the tolerance") == std::string::npos) return false;
+    for (const double delta : {tolerance_ / 2.0, tolerance_ / 4.0}) {
+      const double offset = level.offset - delta;
+      if (!(offset > 0.0)) break;
+      internal::RefineResult refined =
+          Refine(offset, grid_.h, true, tolerance_ / 8.0, /*nudge=*/true);
+      if (!refined.certified) {
+        // Past the budget at tolerance/2, tolerance/4 (thinner necks) is
+        // no cheaper.
+        if (refined.note.find("below the tolerance") == std::string::npos) break;
+        continue;
+      }
+      OffsetLevel nudged = level;
+      nudged.topology_note.clear();
+      Adopt(nudged, offset, std::move(refined), stats);
+      if (!nudged.topology_note.empty()) continue;
+      nudged.contour_offset = offset;
+      ++certify_stats_.nudged;
+      if (certify_stats_.nudged_example.empty()) {
+        certify_stats_.nudged_example =
+            absl::StrCat("offset ", level.offset, ", contours at ", offset, ": ", note);
+      }
+      level = std::move(nudged);
+      return true;
+    }
+    return false;
+  }
+
+  // Verify checks a kExact level the grid found no doubt in against the
+  // same exact rebuild (a loop can hide between grid nodes with no sign of
+  // it on the grid: a peak of the distance just above the level). The
+  // grid's contours are kept, bit for bit, when the certified loops are the
+  // same loops (LoopsAgree) and the projection joined no pieces by chords;
+  // otherwise the certified loops replace them. A level the rebuild cannot
+  // certify is flagged, saying why.
+  void Verify(OffsetLevel& level, ProjectionStats* stats) {
+    // The crossings alone decide the loops; the level is traced between
+    // them only when the certified loops replace the grid's.
+    internal::RefineResult refined = Refine(level.offset, grid_.h, /*follow_level=*/false);
+    ++certify_stats_.verified;
+    if (!refined.certified) {
+      if (Nudge(level, refined.note, stats)) return;
+      level.topology_note =
+          absl::StrCat("the grid saw no doubt, but not certified: ", refined.note);
+      return;
+    }
+    // (Dropped vertices are not a defect: a grid vertex where two offsets
+    // cross and neither reaches it is left out by design.)
+    double stray = 0.0;
+    const bool agree = LoopsAgree(level.contours, refined.loops, &stray);
+    if (stats->unresolved_breaks == 0 && agree) {
+      if (stray > 2.0 * tolerance_) {
+        ++certify_stats_.stray_levels;
+        certify_stats_.stray = std::max(certify_stats_.stray, stray);
+      }
+      return;
+    }
+    const bool other_loops = !agree;
+    ++(other_loops ? certify_stats_.corrected : certify_stats_.rejoined);
+    std::string& example =
+        other_loops ? certify_stats_.corrected_example : certify_stats_.rejoined_example;
+    if (example.empty()) {
+      example = other_loops ? absl::StrCat("offset ", level.offset, ": ", level.contours.size(),
+                                           " grid loop(s), ", refined.loops.size(), " certified")
+                            : absl::StrCat("offset ", level.offset, ": ", stats->unresolved_breaks,
+                                           " chord join(s)");
+    }
+    refined = Refine(level.offset, grid_.h);
+    if (!refined.certified) {
+      if (Nudge(level, refined.note, stats)) return;
+      level.topology_note =
+          absl::StrCat("the grid saw no doubt, but not certified: ", refined.note);
+      return;
+    }
+    Adopt(level, level.offset, std::move(refined), stats);
+  }
+
+  // Refine runs the exact rebuild of level `offset` with leaves of side
+  // `leaf`, tracing the level between crossings; without follow_level,
+  // only the crossings, on leaves of any size the half-plane test allows
+  // (the loops are the same; far fewer squares).
+  internal::RefineResult Refine(double offset, double leaf, bool follow_level = true,
+                                double min_cell = 0.0, bool nudge = false) {
     internal::RefineLimits limits;
-    limits.min_cell = tolerance_;
+    limits.min_cell = min_cell > 0.0 ? min_cell : tolerance_;
     limits.chord_tolerance = tolerance_;
+    limits.follow_level = follow_level;
+    if (!follow_level) limits.max_leaf = std::numeric_limits<double>::infinity();
+    limits.max_cells = max_squares_;
+    if (nudge) {
+      // A nudged level has features about sqrt(tolerance·L) wide (the
+      // necks a pinch opens): a smaller budget, so that a level that cannot
+      // be certified either way costs a fraction of a second, not seconds.
+      limits.max_cells = std::min<uint64_t>(limits.max_cells, uint64_t{1} << 19);
+      limits.max_measurements = uint64_t{1} << 24;
+    }
     const Box box{grid_.origin, grid_.Position(grid_.width - 1, grid_.height - 1)};
+    const Clock::time_point start = Clock::now();
+    internal::RefineResult refined = internal::RefineLevel(boundary_, box, leaf, offset, limits);
+    certify_stats_.seconds += SecondsSince(start);
+    certify_stats_.squares += refined.cells;
+    certify_stats_.measurements += refined.measurements;
+    return refined;
+  }
+
+  // LoopsAgree: the grid's contours and the certified loops are the same
+  // loops: as many, and every point of certified loop i (a crossing, on the
+  // level exactly) within `near` = max(2·tolerance, h/2) of contour m(i),
+  // the same contour for all of i's points and a different one for each i.
+  // A merged, split, missing or extra loop changes the count or breaks the
+  // one-to-one pairing; two loops closer than 2·near make the test fail
+  // (the certified loops are then used, which is always right). `stray`
+  // gets the largest distance from a crossing to its contour: a contour the
+  // projection left more than the tolerance off the offset (a piece
+  // shorter than the grid spacing skipped) is reported, not rebuilt.
+  bool LoopsAgree(const std::vector<Contour>& contours,
+                  const std::vector<internal::RefinedLoop>& loops, double* stray = nullptr) const {
+    if (contours.size() != loops.size()) return false;
+    if (contours.empty()) return true;
+    const Box& bounds = boundary_.bounds();
+    const double scale = std::max({1.0, bounds.width(), bounds.height()});
+    const double near = std::max(2.0 * tolerance_, 0.5 * grid_.h) + 1e-9 * scale;
+    double farthest = 0.0;
+    // Buckets of side `cell` > near: a segment within `near` of p has its
+    // box in p's bucket or a neighbour.
+    const double cell = std::max({grid_.h, 4.0 * near, scale / 4096.0});
+    auto key = [&](int64_t x, int64_t y) {
+      return static_cast<uint64_t>(x) * 0x9E3779B97F4A7C15ull ^ static_cast<uint64_t>(y);
+    };
+    auto bucket_of = [&](double v, double origin) {
+      return static_cast<int64_t>(std::floor((v - origin) / cell));
+    };
+    const Vec2 origin = bounds.min;
+    // Each contour's exact pieces (its lines and arcs; polylines piece by
+    // piece), or its points' chords where it has no segments; `index`
+    // lists (bucket, piece) for every bucket a piece's box meets, sorted.
+    std::vector<Feature> pieces;
+    std::vector<uint32_t> owner;
+    for (uint32_t m = 0; m < contours.size(); ++m) {
+      const size_t first = pieces.size();
+      for (const Segment& segment : contours[m].segments) {
+        std::vector<Feature> parts = Decompose(segment, 0);
+        for (Feature& f : parts) pieces.push_back(std::move(f));
+      }
+      if (contours[m].segments.empty()) {
+        const std::vector<Vec2>& pts = contours[m].points;
+        for (size_t k = 0; k < pts.size(); ++k) {
+          Feature line;
+          line.kind = FeatureKind::kLine;
+          line.a = pts[k];
+          line.b = pts[(k + 1) % pts.size()];
+          pieces.push_back(std::move(line));
+        }
+      }
+      owner.resize(pieces.size(), m);
+      for (size_t k = first; k < pieces.size(); ++k) {
+        if (pieces[k].kind == FeatureKind::kBezier) return false;  // not produced for contours
+      }
+    }
+    std::vector<std::pair<uint64_t, uint32_t>> index;
+    for (uint32_t k = 0; k < pieces.size(); ++k) {
+      const Feature& f = pieces[k];
+      Box box;
+      if (f.kind == FeatureKind::kLine) {
+        box.Extend(f.a);
+        box.Extend(f.b);
+      } else {
+        // The arc's own box: its ends and the circle's extreme points its
+        // sweep passes.
+        box.Extend(PointAt(f, 0.0));
+        box.Extend(PointAt(f, 1.0));
+        const double lo = std::min(f.start_angle, f.start_angle + f.sweep_angle);
+        const double hi = std::max(f.start_angle, f.start_angle + f.sweep_angle);
+        const double quarter = 0.5 * std::numbers::pi;
+        for (double a = std::ceil(lo / quarter) * quarter; a <= hi && a - lo <= 8.0 * quarter;
+             a += quarter) {
+          box.Extend(f.center + Vec2{std::cos(a), std::sin(a)} * f.radius);
+        }
+      }
+      const int64_t x0 = bucket_of(box.min.x, origin.x), x1 = bucket_of(box.max.x, origin.x);
+      const int64_t y0 = bucket_of(box.min.y, origin.y), y1 = bucket_of(box.max.y, origin.y);
+      // A piece's buckets: its box's (long lines are few on a level).
+      if ((x1 - x0 + 1) * (y1 - y0 + 1) > (int64_t{1} << 22)) return false;
+      for (int64_t y = y0; y <= y1; ++y) {
+        for (int64_t x = x0; x <= x1; ++x) index.emplace_back(key(x, y), k);
+      }
+    }
+    std::sort(index.begin(), index.end());
+    std::vector<uint8_t> taken(contours.size(), 0);
+    for (const internal::RefinedLoop& loop : loops) {
+      int64_t match = -1;
+      for (const Vec2 p : loop.points) {
+        const int64_t bx = bucket_of(p.x, origin.x), by = bucket_of(p.y, origin.y);
+        int64_t here = -1;
+        double nearest = std::numeric_limits<double>::infinity();
+        for (int64_t dy = -1; dy <= 1; ++dy) {
+          for (int64_t dx = -1; dx <= 1; ++dx) {
+            const uint64_t b = key(bx + dx, by + dy);
+            auto it = std::lower_bound(index.begin(), index.end(), std::make_pair(b, uint32_t{0}));
+            for (; it != index.end() && it->first == b; ++it) {
+              const double d = ClosestPoint(pieces[it->second], p).distance;
+              if (d > near) continue;
+              nearest = std::min(nearest, d);
+              if (here >= 0 && here != owner[it->second]) return false;  // two loops that close
+              here = owner[it->second];
+            }
+          }
+        }
+        if (here < 0 || (match >= 0 && here != match)) return false;
+        match = here;
+        farthest = std::max(farthest, nearest);
+      }
+      if (match < 0 || taken[match]) return false;
+      taken[match] = 1;
+    }
+    if (stray != nullptr) *stray = farthest;
+    return true;
+  }
+
+  // Adopt makes the certified loops of `offset` (the level's, or a nudged
+  // one) the level's contours and clears its note: projected onto the exact
+  // offset (lines and arcs) when that succeeds at leaf h or h/4; else the
+  // refined polylines themselves.
+  void Adopt(OffsetLevel& level, double offset, internal::RefineResult refined,
+             ProjectionStats* stats) {
+    const double refined_min_cell = offset == level.offset ? 0.0 : tolerance_ / 8.0;
     // Squares of side h give the projection points as dense as the grid's
     // at least. Where two consecutive points lie on pieces too far apart
     // for it to find the break between them (a chord join), or skip a piece
@@ -434,21 +728,21 @@ class LevelBuilder {
     // side h/4; failing that, the refined loops themselves are the contours
     // (polylines through exact points of the offset, chords within the
     // tolerance at their midpoints).
-    internal::RefineResult refined;
-    for (const double leaf : {grid_.h, grid_.h / 4.0}) {
-      refined = internal::RefineLevel(boundary_, box, leaf, level.offset, limits);
-      if (!refined.certified) {
-        absl::StrAppend(&level.topology_note, "; not certified: ", refined.note);
-        return;
+    for (int attempt = 0; attempt < 2; ++attempt) {
+      if (attempt == 1) {
+        internal::RefineResult finer =
+            Refine(offset, grid_.h / 4.0, true, refined_min_cell, refined_min_cell > 0.0);
+        if (!finer.certified) break;  // keep the loops at h
+        refined = std::move(finer);
       }
       std::vector<Contour> contours;
       ProjectionStats certified_stats;
       bool projected = true;
       for (const internal::RefinedLoop& loop : refined.loops) {
         Contour contour = projector_->ProjectPoints(loop.points, loop.features, loop.signed_area,
-                                                    level.offset, &certified_stats);
+                                                    offset, &certified_stats);
         if (contour.points.size() < 3 || certified_stats.unresolved_breaks > 0 ||
-            certified_stats.dropped_vertices > 0 || !OnOffset(contour, level.offset)) {
+            certified_stats.dropped_vertices > 0 || !OnOffset(contour, offset)) {
           projected = false;
           break;
         }
@@ -471,9 +765,9 @@ class LevelBuilder {
       polyline.points = contour.points;
       polyline.points.push_back(contour.points.front());
       contour.segments.push_back(std::move(polyline));
-      if (contour.points.size() < 3 || !OnOffset(contour, level.offset)) {
-        absl::StrAppend(&level.topology_note,
-                        "; not certified: a certified loop has fewer than 3 points near (",
+      if (contour.points.size() < 3 || !OnOffset(contour, offset)) {
+        absl::StrAppend(&level.topology_note, level.topology_note.empty() ? "" : "; ",
+                        "not certified: a certified loop has fewer than 3 points near (",
                         contour.points.empty() ? 0.0 : contour.points[0].x, ", ",
                         contour.points.empty() ? 0.0 : contour.points[0].y, ")");
         return;
@@ -510,8 +804,10 @@ class LevelBuilder {
   const Boundary& boundary_;
   double tolerance_;
   bool certify_ = false;
+  uint64_t max_squares_ = 0;
   std::optional<OffsetProjector> projector_;
   ProjectionStats projection_stats_;
+  CertifyStats certify_stats_;
   ContourScratch contour_scratch_;
   TopologyScratch topology_scratch_;
   std::vector<Contour> previous_;
@@ -546,6 +842,33 @@ double ChooseGridResolution(const Box& bounds, const ToolpathOptions& options, u
     h *= 1.05;
   }
   return h;
+}
+
+std::string DescribeGridChoice(const Box& bounds, const ToolpathOptions& options,
+                               uint64_t max_nodes) {
+  std::string out;
+  if (options.grid_resolution > 0.0) {
+    out = absl::StrCat("h = ", options.grid_resolution, " (requested)");
+  } else {
+    const double m = std::min(options.tool_radius, options.stepover);
+    const double divisor = options.scheme == Scheme::kExact ? 4.0 : 16.0;
+    const double h = ChooseGridResolution(bounds, options, max_nodes);
+    out = absl::StrCat("h = ", h, " (chosen: min(R, S)/", divisor, " = ", m / divisor);
+    if (h > m / divisor * (1.0 + 1e-12)) {
+      absl::StrAppend(&out, ", coarsened to fit max_grid_nodes ", max_nodes);
+    }
+    absl::StrAppend(&out, ")");
+  }
+  if (options.scheme == Scheme::kExact && options.certify_topology) {
+    absl::StrAppend(&out,
+                    "; every level's loops decided from exact distances, squares down to the "
+                    "tolerance ",
+                    options.tolerance, " where in doubt, at most ", options.certify_max_squares,
+                    " per level");
+  } else {
+    absl::StrAppend(&out, "; the grid decides the levels' loops, its doubts flagged");
+  }
+  return out;
 }
 
 Grid PlanGrid(const Box& bounds, const ToolpathOptions& options, uint64_t max_nodes) {
@@ -835,16 +1158,65 @@ absl::StatusOr<ToolpathSummary> GenerateToolpath(const Boundary& boundary,
   if (marcher.done()) {
     // phi is 1-Lipschitz: between nodes it can exceed the largest node value
     // by at most h/sqrt(2), so a level in that band may hold a loop smaller
-    // than a cell that the grid cannot see.
-    const double next = options.tool_radius + summary.level_count * options.stepover;
-    if ((options.max_levels == 0 || summary.level_count < options.max_levels) &&
-        next < marcher.max_value() + grid.h / std::sqrt(2.0)) {
-      summary.warnings.push_back(absl::StrCat(
-          "a level at offset ", next,
-          " may hold a loop smaller than the grid (largest node distance ", marcher.max_value(),
-          ", h = ", grid.h, "); a finer grid_resolution would tell"));
+    // than a cell that the grid cannot see. kExact with certify_topology
+    // decides it from exact distances (LevelBuilder::Beyond); otherwise, or
+    // when that cannot tell, a warning says so.
+    const double top = marcher.max_value() + grid.h / std::sqrt(2.0);
+    const bool exact = options.scheme == Scheme::kExact && options.certify_topology;
+    for (uint32_t extra = 0; extra < 64; ++extra) {
+      const double next = options.tool_radius + summary.level_count * options.stepover;
+      if (!(options.max_levels == 0 || summary.level_count < options.max_levels) || !(next < top)) {
+        break;
+      }
+      std::string note;
+      std::optional<OffsetLevel> level;
+      if (exact) level = builder.Beyond(summary.level_count, next, &note);
+      if (level) {
+        if (!emit(std::move(*level))) return cancelled();
+        continue;
+      }
+      if (!exact || !note.empty()) {
+        summary.warnings.push_back(
+            absl::StrCat("a level at offset ", next,
+                         " may hold a loop smaller than the grid (largest node distance ",
+                         marcher.max_value(), ", h = ", grid.h, ")", note.empty() ? "" : ": ", note,
+                         exact ? "" : "; a finer grid_resolution would tell"));
+      }
+      break;
     }
   }
+  const CertifyStats& certify = builder.certify_stats();
+  if (certify.corrected > 0) {
+    summary.warnings.push_back(absl::StrCat(
+        "exact topology: the grid had other loops than the exact offset on ", certify.corrected,
+        " of the ", certify.verified, " levels it saw no doubt in (first: ",
+        certify.corrected_example, "); those levels are the certified loops"));
+  }
+  if (certify.stray_levels > 0) {
+    summary.warnings.push_back(absl::StrCat(
+        "exact projection: on ", certify.stray_levels,
+        " levels (loops certified) a contour strays up to ", certify.stray,
+        " from the exact offset, where it skipped a piece shorter than the grid spacing h = ",
+        grid.h, "; a finer grid_resolution brings it within the tolerance"));
+  }
+  if (certify.nudged > 0) {
+    summary.warnings.push_back(absl::StrCat(
+        "exact topology: ", certify.nudged,
+        " levels lie within the tolerance of a pinch or peak of the distance, where no loops can "
+        "be certified; their contours are the certified loops of an offset at most half the "
+        "tolerance below (OffsetLevel.contour_offset; first: ",
+        certify.nudged_example, ")"));
+  }
+  if (certify.rejoined > 0) {
+    summary.warnings.push_back(absl::StrCat(
+        "exact topology: ", certify.rejoined,
+        " levels had the right loops but their projection joined pieces by chords (first: ",
+        certify.rejoined_example, "); those levels are the certified loops, without chords"));
+  }
+  summary.certified_levels = certify.rebuilt + certify.verified;
+  summary.certify_squares = certify.squares;
+  summary.certify_distances = certify.measurements;
+  summary.certify_seconds = certify.seconds;
   if (summary.level_count == 0) {
     summary.warnings.push_back(absl::StrCat(
         "the tool (radius ", options.tool_radius,

@@ -76,6 +76,11 @@ struct ToolpathOptions {
   // it keeps the grid's loops and the flag. Levels not in doubt are the
   // same either way, bit for bit; the grid schemes ignore it.
   bool certify_topology = true;
+  // certify_max_squares bounds the quadtree squares one level's exact
+  // rebuild may visit (each costs one exact distance); past it the level
+  // keeps the grid's loops and is flagged, saying so. pocketd sets it to
+  // its max_grid_nodes.
+  uint64_t certify_max_squares = uint64_t{1} << 21;
 };
 
 // Contour is one closed toolpath loop of a level.
@@ -106,17 +111,27 @@ struct OffsetLevel {
   // The grid schemes set it where the grid may be too coarse to decide (a
   // feature of the level narrower than about 2h: a pinch within a cell, a
   // loop smaller than 2h, loops within 2h, an acute corner cut off). kExact
-  // rebuilds such a level from exact evaluations (ToolpathOptions::
-  // certify_topology) and clears the flag when the rebuilt loops are
-  // certified: the level then has exactly the exact offset's loops, every
-  // vertex on it to ~1e-12 relative, and no chord joins. It keeps the flag
-  // (the note then ends in "not certified: ...") only where a feature of
-  // the level is below the request's tolerance (the level within about
-  // `tolerance` of a critical value of the distance: a pinch or a peak), a
-  // spline is near, or the rebuild would exceed its work bound (2^21
-  // squares, one exact distance each, or 2^26 feature distances per level).
+  // with ToolpathOptions::certify_topology decides every level from exact
+  // evaluations of the distance (docs/design/certified_topology.md): a
+  // level the grid doubts is rebuilt, and one it does not doubt is checked
+  // (kept bit for bit when the certified loops are the grid's and its
+  // projection joined no pieces by chords, replaced otherwise; a loop above
+  // every grid node gets its own last level). A certified level has exactly
+  // the exact offset's loops, every vertex on it to ~1e-12 relative, and no
+  // chord joins. The flag stays (the note then says "not certified: ...")
+  // only where a feature of the level is below the request's tolerance (the
+  // level within about `tolerance` of a critical value of the distance: a
+  // pinch or a peak) or the rebuild would exceed its work bound
+  // (certify_max_squares squares, or 2^26 feature distances, per level).
   bool topology_unresolved = false;
   std::string topology_note;
+  // contour_offset is the offset the contours lie on: `offset`, except for
+  // a kExact level within the tolerance of a critical value of the
+  // distance (a pinch or a peak, where no loops can be certified at
+  // `offset` itself), whose contours are the certified loops of
+  // offset - delta, 0 < delta <= tolerance/2 (the side that cuts more; the
+  // summary's warnings say which levels). 0 before the level is built.
+  double contour_offset = 0.0;
 };
 
 // ToolpathSummary is what a finished job reports.
@@ -133,6 +148,14 @@ struct ToolpathSummary {
   // projection, topology). Built on the second thread (level_thread_nodes),
   // it overlaps march_seconds.
   double contour_seconds = 0.0;
+  // kExact with certify_topology: the levels rebuilt or checked from exact
+  // distances (every level: docs/design/certified_topology.md), the
+  // quadtree squares and feature distances that took, and its time (part of
+  // contour_seconds).
+  uint32_t certified_levels = 0;
+  uint64_t certify_squares = 0;
+  uint64_t certify_distances = 0;
+  double certify_seconds = 0.0;
   std::vector<std::string> warnings;
 };
 
@@ -150,6 +173,14 @@ using StopRequested = std::function<bool()>;
 // min(R, S)/16 otherwise, raised as needed so the grid has at most
 // `max_nodes` nodes.
 double ChooseGridResolution(const Box& bounds, const ToolpathOptions& options, uint64_t max_nodes);
+
+// DescribeGridChoice says, for a job summary, which h PlanGrid gives and
+// why: requested, or min(R, S)/4 (kExact) or min(R, S)/16 (grid schemes),
+// coarsened to fit `max_nodes` when it had to be; and what decides the
+// levels' loops (kExact with certify_topology: exact distances; otherwise
+// the grid, its doubts flagged).
+std::string DescribeGridChoice(const Box& bounds, const ToolpathOptions& options,
+                               uint64_t max_nodes);
 
 // PlanGrid returns the grid a job would use (resolution chosen as above when
 // options.grid_resolution is 0). Allocates nothing.

@@ -170,6 +170,7 @@ void ToProtoLevel(OffsetLevel&& level, v1::OffsetLevel* out) {
   }
   out->set_topology_unresolved(level.topology_unresolved);
   out->set_topology_note(std::move(level.topology_note));
+  out->set_contour_offset(level.contour_offset);
 }
 
 MachiningOptions ToCoreMachiningOptions(const v1::MachiningOptions& options,

@@ -75,6 +75,11 @@ grpc::Status SendSummary(const PreparedJob& job, ToolpathSummary& result, double
   summary->set_max_distance(result.max_distance);
   summary->set_initialized_nodes(result.initialized_nodes);
   summary->set_marched_nodes(result.marched_nodes);
+  summary->set_grid_choice(job.grid_choice);
+  summary->set_certified_levels(result.certified_levels);
+  summary->set_certify_squares(result.certify_squares);
+  summary->set_certify_distances(result.certify_distances);
+  summary->set_certify_seconds(result.certify_seconds);
   if (plan != nullptr) ToProtoMachiningSummary(*plan, summary->mutable_machining());
   out.run_seconds = SecondsSince(start);
   summary->set_total_seconds(queue_seconds + out.run_seconds);
@@ -104,6 +109,9 @@ grpc::Status PrepareJob(const v1::GenerateToolpathRequest& request, const JobLim
     if (!violations.empty()) return BadRequestStatus(violations);
 
     ToolpathOptions options = ToCoreOptions(request);
+    // The exact rebuild of a level may visit as many squares as the server
+    // allows grid nodes (each one exact distance).
+    options.certify_max_squares = limits.max_grid_nodes;
     // Refuse an explicit resolution whose grid is too large before anything
     // is built: GridNodeCount only does arithmetic on the outer loop's box.
     if (options.grid_resolution > 0.0) {
@@ -143,6 +151,7 @@ grpc::Status PrepareJob(const v1::GenerateToolpathRequest& request, const JobLim
     job->boundary = std::move(boundary);
     job->options = options;
     job->grid = grid;
+    job->grid_choice = DescribeGridChoice(job->boundary.bounds(), options, limits.max_grid_nodes);
   } catch (const std::bad_alloc&) {
     return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
                         "out of memory while preparing the pocket");

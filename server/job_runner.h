@@ -63,6 +63,8 @@ struct PreparedJob {
   Boundary boundary;
   ToolpathOptions options;
   Grid grid;
+  // grid_choice says which h the grid has and why (DescribeGridChoice).
+  std::string grid_choice;
   // machining is set when the request asked for a plan (its coverage grid
   // capped at the job's max_grid_nodes).
   std::optional<MachiningOptions> machining;

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <span>
 #include <string>
 #include <unordered_map>
@@ -17,6 +18,8 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "core/internal/bezier.h"
+#include "core/internal/geometry_internal.h"
 
 namespace pocketing::internal {
 namespace {
@@ -25,8 +28,10 @@ constexpr double kPi = std::numbers::pi;
 constexpr char kDegenerate[] = "the level meets a square's corner";
 // kConeMargin: a leaf's directions must fit in an open half-plane with this
 // much to spare (radians): phi then grows along e at least sin(margin/2) ~
-// 0.05 per unit, so the pairing of crossings never rests on rounding.
-constexpr double kConeMargin = 0.1;
+// 0.005 per unit, so the pairing of crossings never rests on rounding
+// (~1e-12 relative), and a level's corner as sharp as the margin (an acute
+// spike of the pocket, 0.6 degrees) is still certified.
+constexpr double kConeMargin = 0.01;
 
 // A crossing of the level with a leaf's edge, shared by the leaves on either
 // side of it.
@@ -35,6 +40,7 @@ struct Crossing {
   int64_t next = -1;  // the crossing the loop goes to from here
   int64_t prev = -1;
   std::vector<Vec2> inner;  // points of the level on the way to `next`
+  Vec2 e;                   // the axis of the leaf it was found in (and of `inner`'s)
 };
 
 // A crossing found on one leaf's edge, before matching.
@@ -44,12 +50,308 @@ struct EdgeCrossing {
   Vec2 into_a;  // along the edge, towards the side where phi >= L
 };
 
+// ---------------------------------------------------------------------------
+// Splines (design doc, "Splines"): for the refinement only, every Bézier span
+// is replaced by chords within `delta` of it, each chord carrying the cone of
+// the span's inward normals over its piece of the span.
+
+// SplineChord is what the refinement knows of an approximation's feature.
+struct SplineChord {
+  uint32_t source = 0;  // the true boundary's feature it stands for
+  bool spline = false;  // a chord of a Bézier span
+  bool cone = false;    // spline: the normal cone below is valid
+  double normal = 0.0;  // spline: angle of the chord's inward normal
+  double alpha = 0.0;   // spline: the span's inward normals on the piece are within alpha of it
+  bool first = false;   // spline: the chord starts at the span's start (t = 0)
+  bool last = false;    // spline: the chord ends at the span's end (t = 1)
+};
+
+// Approximation is the line-and-arc boundary the refinement works on.
+struct Approximation {
+  Boundary boundary;
+  std::vector<SplineChord> chords;  // one per feature of `boundary`
+  double delta = 0.0;               // Hausdorff distance to the true loops, at most
+  bool ok = false;
+};
+
+// kMaxConeHalfAngle: a piece is subdivided until its tangent cone's half
+// angle about the chord is at most this (and its control points are within
+// delta of the chord).
+constexpr double kMaxConeHalfAngle = 0.05;
+constexpr int kMaxSplineDepth = 30;
+
+// TangentCone returns the largest angle between the chord p0 -> pn of the
+// homogeneous piece h and the Bernstein coefficients (degree 2n) of
+// N = W·A' - W'·A, whose direction is the curve's derivative (C' = N / W^2);
+// +infinity when a coefficient is (nearly) zero or at pi/2 or more from the
+// chord: then the cone proves nothing.
+double TangentCone(const bezier_internal::HomogeneousBezier& h) {
+  using bezier_internal::kMaxBernsteinDegree;
+  using bezier_internal::kMaxBezierDegree;
+  const int n = h.degree;
+  const Vec2 p0 = bezier_internal::ControlPoint(h, 0);
+  const Vec2 d = bezier_internal::ControlPoint(h, n) - p0;
+  if (!(Norm(d) > 0.0)) return std::numeric_limits<double>::infinity();
+  // Relative to p0 (N is translation invariant; this keeps rounding to the
+  // piece's size).
+  double ax[kMaxBezierDegree + 1], ay[kMaxBezierDegree + 1], w[kMaxBezierDegree + 1];
+  double size = 0.0;
+  for (int i = 0; i <= n; ++i) {
+    ax[i] = h.x[i] - p0.x * h.w[i];
+    ay[i] = h.y[i] - p0.y * h.w[i];
+    w[i] = h.w[i];
+    size = std::max(size, Norm(bezier_internal::ControlPoint(h, i) - p0));
+  }
+  // Derivatives (degree n - 1) elevated to degree n.
+  double dx[kMaxBezierDegree + 1], dy[kMaxBezierDegree + 1], dw[kMaxBezierDegree + 1];
+  for (int i = 0; i <= n; ++i) {
+    auto c = [&](const double* v, int k) { return k < 0 || k >= n ? 0.0 : n * (v[k + 1] - v[k]); };
+    const double u = static_cast<double>(i) / n;
+    dx[i] = u * c(ax, i - 1) + (1.0 - u) * c(ax, i);
+    dy[i] = u * c(ay, i - 1) + (1.0 - u) * c(ay, i);
+    dw[i] = u * c(w, i - 1) + (1.0 - u) * c(w, i);
+  }
+  double t1[kMaxBernsteinDegree + 1], t2[kMaxBernsteinDegree + 1];
+  double nx[kMaxBernsteinDegree + 1], ny[kMaxBernsteinDegree + 1];
+  bezier_internal::MultiplyBernstein(w, dx, n, t1);
+  bezier_internal::MultiplyBernstein(dw, ax, n, t2);
+  for (int k = 0; k <= 2 * n; ++k) nx[k] = t1[k] - t2[k];
+  bezier_internal::MultiplyBernstein(w, dy, n, t1);
+  bezier_internal::MultiplyBernstein(dw, ay, n, t2);
+  for (int k = 0; k <= 2 * n; ++k) ny[k] = t1[k] - t2[k];
+  double wmax = 0.0;
+  for (int i = 0; i <= n; ++i) wmax = std::max(wmax, w[i]);
+  const double zero = 1e-9 * wmax * wmax * size;
+  double alpha = 0.0;
+  for (int k = 0; k <= 2 * n; ++k) {
+    const Vec2 v{nx[k], ny[k]};
+    if (!(Norm(v) > zero)) return std::numeric_limits<double>::infinity();
+    alpha = std::max(alpha, std::abs(std::atan2(Cross(d, v), Dot(d, v))));
+  }
+  return alpha < 0.5 * kPi ? alpha : std::numeric_limits<double>::infinity();
+}
+
+// Approximate builds the approximation of `boundary` (which has a Bézier
+// span) with chords within delta of the spans.
+Approximation Approximate(const Boundary& boundary, double delta) {
+  Approximation out;
+  out.delta = delta;
+  const std::span<const Feature> features = boundary.features();
+  Pocket pocket;
+  for (LoopId l = 0; l < boundary.loop_count(); ++l) {
+    Loop& loop = l == 0 ? pocket.boundary : pocket.islands.emplace_back();
+    const auto [begin, end] = boundary.LoopFeatures(l);
+    const double side = boundary.region_on_left(l) ? 1.0 : -1.0;
+    for (uint32_t f = begin; f < end; ++f) {
+      const Feature& feature = features[f];
+      if (feature.kind == FeatureKind::kLine) {
+        loop.segments.push_back(Line{feature.a, feature.b});
+        out.chords.push_back({f});
+        continue;
+      }
+      if (feature.kind == FeatureKind::kArc) {
+        loop.segments.push_back(
+            Arc{feature.center, feature.radius, feature.start_angle, feature.sweep_angle});
+        out.chords.push_back({f});
+        continue;
+      }
+      // A Bézier span: subdivide at halves until every piece's control
+      // points are within delta of its chord (the piece is in their convex
+      // hull: weights > 0) and its tangent cone is narrow.
+      struct Piece {
+        bezier_internal::HomogeneousBezier h;
+        int depth;
+        bool first, last;
+      };
+      std::vector<Piece> stack;
+      stack.push_back({bezier_internal::MakeHomogeneous(feature.points.data(),
+                                                        feature.weights.data(), feature.degree),
+                       0, true, true});
+      while (!stack.empty()) {
+        const Piece piece = stack.back();
+        stack.pop_back();
+        const int n = piece.h.degree;
+        const Vec2 p0 = bezier_internal::ControlPoint(piece.h, 0);
+        const Vec2 pn = bezier_internal::ControlPoint(piece.h, n);
+        bool flat = true;
+        for (int k = 1; k < n && flat; ++k) {
+          flat = ClosestPointOnLine(p0, pn, bezier_internal::ControlPoint(piece.h, k)).distance <=
+                 delta;
+        }
+        const double alpha = flat ? TangentCone(piece.h) : 0.0;
+        if (!flat || !(alpha <= kMaxConeHalfAngle)) {
+          if (piece.depth < kMaxSplineDepth) {
+            bezier_internal::HomogeneousBezier left, right;
+            bezier_internal::Subdivide(piece.h, 0.5, &left, &right);
+            stack.push_back({right, piece.depth + 1, false, piece.last});
+            stack.push_back({left, piece.depth + 1, piece.first, false});
+            continue;
+          }
+          if (!flat) return out;  // not within delta: no approximation
+        }
+        // The span's own end points, exactly, at its ends.
+        const Vec2 a = piece.first ? feature.points.front() : p0;
+        const Vec2 b = piece.last ? feature.points.back() : pn;
+        if (!(a != b)) return out;
+        loop.segments.push_back(Line{a, b});
+        SplineChord chord{f, true};
+        chord.cone = alpha <= kMaxConeHalfAngle;
+        const Vec2 normal = LeftNormal(b - a) * side;
+        chord.normal = std::atan2(normal.y, normal.x);
+        chord.alpha = alpha;
+        chord.first = piece.first;
+        chord.last = piece.last;
+        out.chords.push_back(chord);
+      }
+    }
+  }
+  const Box& bounds = boundary.bounds();
+  const double scale = std::max({1.0, bounds.width(), bounds.height()});
+  out.boundary = Boundary::Build(pocket, 1e-12 * scale);
+  if (out.boundary.features().size() != out.chords.size()) return out;
+  for (LoopId l = 0; l < boundary.loop_count(); ++l) {
+    if (out.boundary.region_on_left(l) != boundary.region_on_left(l)) return out;
+  }
+  out.ok = true;
+  return out;
+}
+
+// FeatureGrid is a uniform grid of buckets over the features' pieces
+// (geometry_internal::CoverBoxes): Near lists, in increasing order, a
+// superset of the features with a point at a distance in [inner, outer] of
+// q, visiting only the buckets that meet that annulus.
+class FeatureGrid {
+ public:
+  FeatureGrid(std::span<const Feature> features, double cell) {
+    Box all;
+    std::vector<std::vector<Box>> covers(features.size());
+    for (uint32_t f = 0; f < features.size(); ++f) {
+      geometry_internal::CoverBoxes(features[f], cell, &covers[f]);
+      for (const Box& b : covers[f]) all.Extend(b);
+    }
+    count_ = static_cast<uint32_t>(features.size());
+    if (all.empty()) return;
+    pad_ = 1e-9 * std::max({1.0, all.width(), all.height()});
+    origin_ = all.min - Vec2{pad_, pad_};
+    cell_ = std::max({cell, all.width() / 256.0, all.height() / 256.0, pad_});
+    nx_ = static_cast<int64_t>(std::floor((all.width() + 2.0 * pad_) / cell_)) + 1;
+    ny_ = static_cast<int64_t>(std::floor((all.height() + 2.0 * pad_) / cell_)) + 1;
+    std::vector<std::pair<int64_t, uint32_t>> entries;
+    for (uint32_t f = 0; f < features.size(); ++f) {
+      int64_t last = -1;
+      for (const Box& b0 : covers[f]) {
+        const Box b = b0.Inflated(pad_);
+        for (int64_t j = Clip(b.min.y - origin_.y, ny_); j <= Clip(b.max.y - origin_.y, ny_); ++j) {
+          for (int64_t i = Clip(b.min.x - origin_.x, nx_); i <= Clip(b.max.x - origin_.x, nx_);
+               ++i) {
+            const int64_t k = j * nx_ + i;
+            if (k != last) entries.push_back({k, f});
+            last = k;
+          }
+        }
+      }
+    }
+    std::sort(entries.begin(), entries.end());
+    entries.erase(std::unique(entries.begin(), entries.end()), entries.end());
+    begin_.assign(static_cast<size_t>(nx_ * ny_) + 1, 0);
+    for (const auto& e : entries) ++begin_[e.first + 1];
+    for (size_t k = 1; k < begin_.size(); ++k) begin_[k] += begin_[k - 1];
+    items_.reserve(entries.size());
+    for (const auto& e : entries) items_.push_back(e.second);
+    stamp_.assign(features.size(), 0);
+  }
+
+  // Near fills `out` (sorted) and returns the buckets visited.
+  uint64_t Near(Vec2 q, double inner, double outer, std::vector<uint32_t>* out) {
+    out->clear();
+    const int64_t i0 = Clip(q.x - outer - origin_.x, nx_), i1 = Clip(q.x + outer - origin_.x, nx_);
+    const int64_t j0 = Clip(q.y - outer - origin_.y, ny_), j1 = Clip(q.y + outer - origin_.y, ny_);
+    if (begin_.empty() || (i1 - i0 + 1) * (j1 - j0 + 1) > static_cast<int64_t>(count_)) {
+      for (uint32_t f = 0; f < count_; ++f) out->push_back(f);  // the grid would cost more
+      return 0;
+    }
+    ++epoch_;
+    uint64_t visited = 0;
+    const double lo = inner - 2.0 * pad_, hi = outer + 2.0 * pad_;
+    // Row by row, only the buckets that meet the annulus lo <= |x - q| <=
+    // hi: those meeting the outer disc's chord of the row, less those
+    // inside the inner disc's chord at the row's far side (one bucket to
+    // spare at each end of both).
+    for (int64_t j = j0; j <= j1; ++j) {
+      const double ya = origin_.y + static_cast<double>(j) * cell_;
+      const double yb = origin_.y + static_cast<double>(j + 1) * cell_;
+      const double dy_near = std::max({0.0, ya - q.y, q.y - yb});
+      const double dy_far = std::max(std::abs(ya - q.y), std::abs(yb - q.y));
+      if (dy_near > hi) continue;
+      const double wx = std::sqrt(hi * hi - dy_near * dy_near) + pad_;
+      const int64_t ia = std::max(i0, Clip(q.x - wx - origin_.x, nx_) - 1);
+      const int64_t ib = std::min(i1, Clip(q.x + wx - origin_.x, nx_) + 1);
+      // Buckets strictly between the ones holding q.x -+ wi lie inside the
+      // inner disc (wi: its half chord at the row's far side).
+      int64_t skip_a = ib + 1, skip_b = ib;
+      if (lo > dy_far) {
+        const double wi = std::sqrt(lo * lo - dy_far * dy_far) * (1.0 - 1e-12) - pad_;
+        if (wi > 0.0) {
+          skip_a = Clip(q.x - wi - origin_.x, nx_) + 2;
+          skip_b = Clip(q.x + wi - origin_.x, nx_) - 2;
+        }
+      }
+      for (int64_t i = ia; i <= ib; ++i) {
+        if (i >= skip_a && i <= skip_b) {
+          i = skip_b;
+          continue;
+        }
+        ++visited;
+        const int64_t k = j * nx_ + i;
+        for (uint32_t p = begin_[k]; p < begin_[k + 1]; ++p) {
+          const uint32_t f = items_[p];
+          if (stamp_[f] == epoch_) continue;
+          stamp_[f] = epoch_;
+          out->push_back(f);
+        }
+      }
+    }
+    std::sort(out->begin(), out->end());
+    return visited;
+  }
+
+ private:
+  int64_t Clip(double v, int64_t n) const {
+    const double k = std::floor(v / cell_);
+    if (!(k > 0.0)) return 0;
+    return k >= static_cast<double>(n - 1) ? n - 1 : static_cast<int64_t>(k);
+  }
+
+  uint32_t count_ = 0;
+  double pad_ = 0.0;
+  double cell_ = 1.0;
+  Vec2 origin_;
+  int64_t nx_ = 0, ny_ = 0;
+  std::vector<uint32_t> begin_;
+  std::vector<uint32_t> items_;
+  std::vector<uint32_t> stamp_;
+  uint32_t epoch_ = 0;
+};
+
 class Refiner {
  public:
-  Refiner(const Boundary& boundary, const Box& box, double h, double level,
-          const RefineLimits& limits, Vec2 shift)
-      : b_(boundary), features_(boundary.features()), h_(h), level_(level), limits_(limits) {
-    const Box& bounds = boundary.bounds();
+  // `boundary` is what the refinement measures: the true boundary, or its
+  // approximation (then `truth` is the true boundary, `chords` says what each
+  // feature stands for and `eps` bounds |phi_true - phi| everywhere).
+  Refiner(const Boundary& boundary, const Boundary& truth, const std::vector<SplineChord>* chords,
+          double eps, const Box& box, double h, double level, const RefineLimits& limits,
+          Vec2 shift)
+      : b_(boundary),
+        truth_(truth),
+        chords_(chords),
+        eps_(eps),
+        features_(boundary.features()),
+        h_(h),
+        max_leaf_(limits.max_leaf > 0.0 ? limits.max_leaf : h),
+        level_(level),
+        limits_(limits),
+        grid_(boundary.features(), h) {
+    const Box& bounds = truth.bounds();
     scale_ = std::max({1.0, bounds.width(), bounds.height(), std::abs(level)});
     tiny_ = 1e-12 * scale_;
     match_ = 1e-10 * scale_;
@@ -93,11 +395,12 @@ class Refiner {
       const double r = side * sqrt_half;
       const Vec2 c = (lo + hi) * 0.5;
       const double phi_c = b_.SignedDistance(c);
-      // Lipschitz: no point of the level in the closed square.
-      if (!(std::abs(phi_c - level_) <= r + tiny_)) continue;
+      // Lipschitz: no point of the level in the closed square (of phi, and
+      // of phi_true when it is within eps_ of phi).
+      if (!(std::abs(phi_c - level_) <= r + eps_ + tiny_)) continue;
       bool certified = false;
-      if (side <= h_ * (1.0 + 1e-12)) {
-        const Leaf leaf = Classify(lo, hi, c, phi_c, r);
+      if (side <= max_leaf_ * (1.0 + 1e-12)) {
+        const Leaf leaf = Classify(lo, hi, c, phi_c, r, cell.depth >= depth_);
         if (leaf.ok) {
           if (!Crossings(lo, hi, leaf)) {
             return Fail(result, absl::StrCat(kDegenerate, " (or two crossings lie within ", tiny_,
@@ -105,9 +408,10 @@ class Refiner {
           }
           certified = true;
         } else if (leaf.spline) {
-          // No generators for a spline's directions: splitting cannot help.
+          // No cone for a spline's normals there (a cusp or a degenerate
+          // control polygon): splitting cannot help.
           return Fail(result, absl::StrCat("a spline is near the level at (", c.x, ", ", c.y,
-                                           "), and spline offsets have no certificate yet"));
+                                           "), and its normals could not be bounded there"));
         } else if (cell.depth >= depth_) {
           return Fail(result, absl::StrCat("a feature of the level below the tolerance (",
                                            limits_.min_cell, ") near (", c.x, ", ", c.y,
@@ -126,6 +430,9 @@ class Refiner {
     }
     result.leaves = leaves_;
     if (!Assemble(result)) return result;
+    // Crossings alone (no follow_level): left on the approximation's level,
+    // within eps of the true one (design doc, "Splines", Points).
+    if (chords_ != nullptr && limits_.follow_level && !OntoTrueLevel(result)) return result;
     result.certified = true;
     result.measurements = measurements_;
     return result;
@@ -170,22 +477,39 @@ class Refiner {
   // Classify decides whether the square [lo, hi] is a leaf (design doc,
   // "Leaves"): the candidate features (every feature that is nearest to some
   // point of it) and the cone of gradient directions they can give.
-  Leaf Classify(Vec2 lo, Vec2 hi, Vec2 c, double phi_c, double r) {
+  Leaf Classify(Vec2 lo, Vec2 hi, Vec2 c, double phi_c, double r, bool finest) {
     Leaf leaf;
-    if (!(phi_c - r > 0.0)) return leaf;  // the square may leave the region
-    const double reach = phi_c + 2.0 * r + tiny_;
-    measurements_ += features_.size();
-    for (uint32_t f = 0; f < features_.size(); ++f) {
+    if (!(phi_c - r > eps_)) return leaf;  // the square may leave the region
+    // With an approximation, the reach covers the true features' nearest
+    // points too (design doc, "Splines": 1.5 eps = 3 delta more).
+    const double reach = phi_c + 2.0 * r + 1.5 * eps_ + tiny_;
+    grid_.Near(c, phi_c, reach, &near_);
+    measurements_ += near_.size();
+    for (uint32_t f : near_) {
       if (ClosestPoint(features_[f], c).distance <= reach) leaf.features.push_back(f);
     }
     const Box box{lo, hi};
     const Vec2 corners[4] = {lo, {hi.x, lo.y}, hi, {lo.x, hi.y}};
-    std::vector<double> angles;
+    std::vector<double> angles, old_only, new_only;
     for (uint32_t f : leaf.features) {
       const Feature& feature = features_[f];
       if (feature.kind == FeatureKind::kBezier) {
         leaf.spline = true;
         return leaf;
+      }
+      if (chords_ != nullptr && (*chords_)[f].spline) {
+        // The true span's directions on this chord's piece: its inward
+        // normals (within alpha of the chord's), and the cones of the span's
+        // own ends.
+        const SplineChord& chord = (*chords_)[f];
+        if (!chord.cone) {
+          leaf.spline = true;
+          return leaf;
+        }
+        angles.push_back(chord.normal - chord.alpha);
+        angles.push_back(chord.normal + chord.alpha);
+        if (chord.first && !AddCone(feature.a, corners, box, c, reach, &angles)) return leaf;
+        if (chord.last && !AddCone(feature.b, corners, box, c, reach, &angles)) return leaf;
       }
       if (feature.kind == FeatureKind::kLine) {
         const Vec2 dir = feature.b - feature.a;
@@ -216,7 +540,28 @@ class Refiner {
       // An arc: radial directions where the angle is within its span, the
       // cones of its ends elsewhere.
       const Vec2 z = feature.center;
-      if (box.Inflated(tiny_).Contains(z)) return leaf;
+      if (box.Inflated(tiny_).Contains(z)) {
+        // The centre in the square (design doc, "Arc centres"): tried only
+        // at the finest depth, so that a square the test certified before
+        // is certified the same way. A point's foot inside the span is at
+        // an angle of the span: the direction to the point is the span's
+        // radial (outside the circle) or its opposite (inside).
+        const double sweep = feature.sweep_angle;
+        if (!finest || !(std::abs(sweep) < kPi - kConeMargin)) return leaf;
+        double dmax = 0.0;
+        for (const Vec2& q : corners) dmax = std::max(dmax, Distance(q, z));
+        const int steps = 1 + static_cast<int>(std::abs(sweep) / (kPi / 8.0));
+        for (int k = 0; k <= steps; ++k) {
+          const double a = feature.start_angle + sweep * k / steps;
+          angles.push_back(a + kPi);
+          if (dmax > feature.radius) angles.push_back(a);
+        }
+        if (!AddCone(PointAt(feature, 0.0), corners, box, c, reach, &angles) ||
+            !AddCone(PointAt(feature, 1.0), corners, box, c, reach, &angles)) {
+          return leaf;
+        }
+        continue;
+      }
       const double dmin = DistanceToBox(z, box);
       double dmax = 0.0;
       for (const Vec2& q : corners) dmax = std::max(dmax, Distance(q, z));
@@ -239,6 +584,43 @@ class Refiner {
         radial = wraps || umin <= sweep + 1e-9;  // some point's foot may be inside
         ends = !(!wraps && umin > 1e-9 && umax < sweep - 1e-9);
       }
+      if (radial && finest && sweep < 2.0 * kPi * (1.0 - 1e-12)) {
+        // At the finest depth (design doc, "Arc centres"): only the radials
+        // of the span's part of the square's angular range.
+        const double sign = feature.sweep_angle >= 0.0 ? 1.0 : -1.0;
+        double umin = std::numeric_limits<double>::infinity(), umax = -umin;
+        for (const Vec2& q : corners) {
+          double u = sign * (std::atan2(q.y - z.y, q.x - z.x) - feature.start_angle);
+          u = std::fmod(u, 2.0 * kPi);
+          if (u < 0.0) u += 2.0 * kPi;
+          umin = std::min(umin, u);
+          umax = std::max(umax, u);
+        }
+        const bool outside = dmax > feature.radius, inside = dmin < feature.radius;
+        if (umax - umin < kPi) {
+          const double u0 = std::max(0.0, umin - 1e-9), u1 = std::min(sweep, umax + 1e-9);
+          const int steps = 1 + static_cast<int>((u1 - u0) / (kPi / 8.0));
+          for (int k = 0; k <= steps && u1 >= u0; ++k) {
+            const double a = feature.start_angle + sign * (u0 + (u1 - u0) * k / steps);
+            if (outside) angles.push_back(a);
+            if (inside) angles.push_back(a + kPi);
+          }
+          radial = false;
+        } else {
+          // The square's range holds the span's start direction (u wraps
+          // through 0): the old generators (its corners' radials) go to
+          // `old_only`, the span's part of the range to `new_only`; the
+          // latter are tried only where the former fail (design doc, "Arc
+          // centres").
+          SpanRadials(feature, z, corners, c, outside, inside, &new_only);
+          for (const Vec2& q : corners) {
+            const Vec2 d = q - z;
+            if (outside) old_only.push_back(std::atan2(d.y, d.x));
+            if (inside) old_only.push_back(std::atan2(-d.y, -d.x));
+          }
+          radial = false;
+        }
+      }
       if (radial) {
         const bool outside = dmax > feature.radius, inside = dmin < feature.radius;
         for (const Vec2& q : corners) {
@@ -252,7 +634,28 @@ class Refiner {
         return leaf;
       }
     }
-    if (angles.empty()) return leaf;
+    std::vector<double> cone = angles;
+    cone.insert(cone.end(), old_only.begin(), old_only.end());
+    if (std::optional<double> axis = ConeAxis(cone)) {
+      leaf.e = {std::cos(*axis), std::sin(*axis)};
+      leaf.ok = true;
+    } else if (!old_only.empty()) {
+      angles.insert(angles.end(), new_only.begin(), new_only.end());
+      if (std::optional<double> tight = ConeAxis(angles)) {
+        leaf.e = {std::cos(*tight), std::sin(*tight)};
+        leaf.ok = true;
+      }
+    }
+    return leaf;
+  }
+
+  // ConeAxis returns the axis of the smallest arc holding every direction
+  // of `angles` when that arc is narrower than pi - kConeMargin (an open
+  // half-plane with the margin to spare), else nothing.
+  static std::optional<double> ConeAxis(std::vector<double>& angles) {
+    if (angles.empty()) return std::nullopt;
+    // Into (-pi, pi] (atan2's values are kept as they are).
+    for (double& a : angles) a = std::remainder(a, 2.0 * kPi);
     // The cone is the circle less its largest gap between directions; it
     // must be narrower than pi (by a margin) for an open half-plane.
     std::sort(angles.begin(), angles.end());
@@ -265,18 +668,75 @@ class Refiner {
       }
     }
     const double width = 2.0 * kPi - gap;
-    if (!(width < kPi - kConeMargin)) return leaf;
-    const double axis = start + 0.5 * width;
-    leaf.e = {std::cos(axis), std::sin(axis)};
-    leaf.ok = true;
-    return leaf;
+    if (!(width < kPi - kConeMargin)) return std::nullopt;
+    return start + 0.5 * width;
   }
 
-  // phi at x from the leaf's candidates (exact in the leaf).
-  double Phi(const Leaf& leaf, Vec2 x) {
-    measurements_ += leaf.features.size();
+  // SpanRadials adds the radials of an arc's span over the part of it in
+  // the angular range of the square (corners, centre c) about the arc's
+  // centre z, which lies outside the square (design doc, "Arc centres"):
+  // the range is measured from the direction z -> c, where it cannot wrap
+  // (it is narrower than pi and holds that direction), and met with the
+  // span's copies shifted by multiples of 2 pi. Outward radials when the
+  // square reaches outside the circle, inward when inside.
+  static void SpanRadials(const Feature& arc, Vec2 z, const Vec2 corners[4], Vec2 c, bool outside,
+                          bool inside, std::vector<double>* out) {
+    const Vec2 r = c - z;
+    const double ref = std::atan2(r.y, r.x);
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (int k = 0; k < 4; ++k) {
+      const Vec2 d = corners[k] - z;
+      const double u = std::atan2(Cross(r, d), Dot(r, d));
+      lo = std::min(lo, u);
+      hi = std::max(hi, u);
+    }
+    lo -= 1e-9;
+    hi += 1e-9;
+    // The span counter-clockwise from s0, relative to ref.
+    const double sweep = std::abs(arc.sweep_angle);
+    const double from =
+        arc.sweep_angle >= 0.0 ? arc.start_angle : arc.start_angle + arc.sweep_angle;
+    const double s0 = std::remainder(from - ref, 2.0 * kPi);
+    for (int k = -2; k <= 2; ++k) {
+      const double u0 = std::max(lo, s0 + 2.0 * kPi * k);
+      const double u1 = std::min(hi, s0 + sweep + 2.0 * kPi * k);
+      if (!(u1 >= u0)) continue;
+      const int steps = 1 + static_cast<int>((u1 - u0) / (kPi / 8.0));
+      for (int j = 0; j <= steps; ++j) {
+        const double a = ref + u0 + (u1 - u0) * j / steps;
+        if (outside) out->push_back(a);
+        if (inside) out->push_back(a + kPi);
+      }
+    }
+  }
+
+  // phi at x from `cand`, a list holding a nearest feature of x (a leaf's
+  // candidates: exact in the leaf).
+  double Phi(std::span<const uint32_t> cand, Vec2 x) {
+    measurements_ += cand.size();
     double best = std::numeric_limits<double>::infinity();
-    for (uint32_t f : leaf.features) best = std::min(best, ClosestPoint(features_[f], x).distance);
+    for (uint32_t f : cand) best = std::min(best, ClosestPoint(features_[f], x).distance);
+    return best;
+  }
+
+  // PhiKeep is Phi(cand, x), and drops from `cand` every feature that is
+  // nearest to no point within `reach` of x (design doc, "Candidate
+  // index": d_f(x) > phi(x) + 2 reach, with 8 tiny_ to spare for rounding,
+  // so that phi from the shorter list is the same double at those points).
+  double PhiKeep(std::vector<uint32_t>& cand, Vec2 x, double reach) {
+    measurements_ += cand.size();
+    dist_.resize(cand.size());
+    double best = std::numeric_limits<double>::infinity();
+    for (size_t k = 0; k < cand.size(); ++k) {
+      dist_[k] = ClosestPoint(features_[cand[k]], x).distance;
+      best = std::min(best, dist_[k]);
+    }
+    const double keep = best + 2.0 * reach + 8.0 * tiny_;
+    size_t n = 0;
+    for (size_t k = 0; k < cand.size(); ++k) {
+      if (dist_[k] <= keep) cand[n++] = cand[k];
+    }
+    cand.resize(n);
     return best;
   }
 
@@ -346,8 +806,23 @@ class Refiner {
       auto point = [&](double v) -> Vec2 {
         return edge.axis == 1 ? Vec2{v, edge.w} : Vec2{edge.w, v};
       };
-      // The side of L at the edge's start and on each piece between breaks.
-      bool above = Phi(leaf, point(edge.v0)) >= level_;
+      // The side of L at the edge's start and on each piece between breaks,
+      // from the candidates that can be nearest on the edge; a point within
+      // |phi(u) - L| of a point u already measured (less 8 tiny_ for
+      // rounding) is on u's side (phi is 1-Lipschitz), unmeasured.
+      edge_.assign(leaf.features.begin(), leaf.features.end());
+      const double v_mid = 0.5 * (edge.v0 + edge.v1);
+      const double phi_mid = PhiKeep(edge_, point(v_mid), 0.5 * (edge.v1 - edge.v0));
+      double v_last = v_mid, phi_last = phi_mid;
+      auto side = [&](double v) {
+        for (const auto& [u, phi_u] : {std::pair{v_last, phi_last}, std::pair{v_mid, phi_mid}}) {
+          if (std::abs(v - u) < std::abs(phi_u - level_) - 8.0 * tiny_) return phi_u >= level_;
+        }
+        v_last = v;
+        phi_last = Phi(edge_, point(v));
+        return phi_last >= level_;
+      };
+      bool above = side(edge.v0);
       double last = edge.v0;
       for (size_t k = 0; k <= breaks.size(); ++k) {
         const double next = k < breaks.size() ? breaks[k] : edge.v1;
@@ -355,7 +830,7 @@ class Refiner {
           // A piece too short to test: the sides on either end must agree.
           continue;
         }
-        const bool piece = Phi(leaf, point(0.5 * (last + next))) >= level_;
+        const bool piece = side(0.5 * (last + next));
         if (piece != above) {
           if (last == edge.v0) return false;  // a crossing at a corner
           const Vec2 along = edge.axis == 1 ? Vec2{1.0, 0.0} : Vec2{0.0, 1.0};
@@ -364,7 +839,7 @@ class Refiner {
         }
         last = next;
       }
-      if ((Phi(leaf, point(edge.v1)) >= level_) != above) return false;
+      if (side(edge.v1) != above) return false;
     }
     if (found.empty()) return true;
     if (found.size() % 2 != 0) return false;
@@ -392,7 +867,10 @@ class Refiner {
       if (crossings_[from].next >= 0 || crossings_[to].prev >= 0) return false;
       crossings_[from].next = to;
       crossings_[to].prev = from;
-      Follow(lo, hi, leaf, crossings_[from].point, crossings_[to].point, &crossings_[from].inner);
+      if (limits_.follow_level) {
+        Follow(lo, hi, leaf, crossings_[from].point, crossings_[to].point, &crossings_[from].inner);
+      }
+      crossings_[from].e = leaf.e;
     }
     ++leaves_;
     return true;
@@ -413,9 +891,42 @@ class Refiner {
       t0 = std::max(t0, std::min(u, v));
       t1 = std::min(t1, std::max(u, v));
     }
-    for (int iter = 0; iter < 64 && t1 - t0 > 1e-15 * (hi.x - lo.x); ++iter) {
-      const double t = 0.5 * (t0 + t1);
-      (Phi(leaf, m + leaf.e * t) >= level_ ? t1 : t0) = t;
+    // phi - L increases strictly along e (by >= sin(kConeMargin/2) per
+    // unit): regula falsi with the Illinois step on the bracket [t0, t1]
+    // (a handful of steps where phi is smooth), stopping once the value is
+    // within 1e-13·max(1, L) of the level, or the bracket below 1e-15 of
+    // the leaf. Bisection where the ends do not bracket.
+    const double width = 1e-15 * (hi.x - lo.x);
+    const double close = 1e-13 * std::max(1.0, std::abs(level_));
+    // Every evaluation drops the candidates nearest to no point of the
+    // bracket (within t1 - t0 of the point; the bracket only shrinks).
+    line_.assign(leaf.features.begin(), leaf.features.end());
+    double f0 = PhiKeep(line_, m + leaf.e * t0, t1 - t0) - level_;
+    double f1 = PhiKeep(line_, m + leaf.e * t1, t1 - t0) - level_;
+    if (!(f0 < 0.0 && f1 >= 0.0)) {
+      for (int iter = 0; iter < 64 && t1 - t0 > width; ++iter) {
+        const double t = 0.5 * (t0 + t1);
+        (PhiKeep(line_, m + leaf.e * t, t1 - t0) >= level_ ? t1 : t0) = t;
+      }
+      return m + leaf.e * (0.5 * (t0 + t1));
+    }
+    int side = 0;  // which end was kept last (Illinois halves its value)
+    for (int iter = 0; iter < 100 && t1 - t0 > width; ++iter) {
+      double t = t0 - f0 * (t1 - t0) / (f1 - f0);
+      if (!(t > t0 && t < t1)) t = 0.5 * (t0 + t1);
+      const double f = PhiKeep(line_, m + leaf.e * t, t1 - t0) - level_;
+      if (std::abs(f) <= close) return m + leaf.e * t;
+      if (f >= 0.0) {
+        t1 = t;
+        f1 = f;
+        if (side == 1) f0 *= 0.5;
+        side = 1;
+      } else {
+        t0 = t;
+        f0 = f;
+        if (side == -1) f1 *= 0.5;
+        side = -1;
+      }
     }
     return m + leaf.e * (0.5 * (t0 + t1));
   }
@@ -458,7 +969,7 @@ class Refiner {
       }
     }
     const int64_t id = static_cast<int64_t>(crossings_.size());
-    crossings_.push_back(Crossing{p, -1, -1, {}});
+    crossings_.push_back(Crossing{p, -1, -1, {}, {}});
     bucket_[Key(qx, qy)].push_back(id);
     return id;
   }
@@ -482,6 +993,8 @@ class Refiner {
         loop.points.push_back(crossings_[at].point);
         loop.points.insert(loop.points.end(), crossings_[at].inner.begin(),
                            crossings_[at].inner.end());
+        axes_.resize(result.loops.size() + 1);
+        axes_.back().insert(axes_.back().end(), 1 + crossings_[at].inner.size(), crossings_[at].e);
         at = crossings_[at].next;
       }
       if (at != static_cast<int64_t>(start) || loop.points.size() < 2) {
@@ -494,17 +1007,102 @@ class Refiner {
         area += Cross(loop.points[k], loop.points[(k + 1) % loop.points.size()]);
       }
       loop.signed_area = 0.5 * area;
-      for (Vec2 p : loop.points) loop.features.push_back(b_.Nearest(p).feature);
+      // The crossings alone (no follow_level): no nearest features. With
+      // splines OntoTrueLevel sets them, at the points it moves.
+      if (chords_ != nullptr && limits_.follow_level) {
+        loop.features.resize(loop.points.size());
+        loop.params.resize(loop.points.size());
+      }
+      for (size_t k = 0; k < loop.points.size() && limits_.follow_level && chords_ == nullptr;
+           ++k) {
+        const BoundaryPoint q = truth_.Nearest(loop.points[k]);
+        loop.features.push_back(q.feature);
+        loop.params.push_back(q.t);
+      }
       result.loops.push_back(std::move(loop));
     }
     return true;
   }
 
+  // OntoTrueLevel moves every point of the approximation's level onto the
+  // true level (design doc, "Splines", Points): p <- q + L·(p - q)/|p - q|
+  // from its true nearest point q (exact where the nearest point stays q),
+  // else by bisection on the true distance along its leaf's axis e, between
+  // points where it is below and above L.
+  bool OntoTrueLevel(RefineResult& result) {
+    const double bound = eps_ / std::sin(0.5 * kConeMargin) + match_;
+    const double close = 10.0 * tiny_;
+    for (size_t l = 0; l < result.loops.size(); ++l) {
+      RefinedLoop& loop = result.loops[l];
+      for (size_t k = 0; k < loop.points.size(); ++k) {
+        const Vec2 start = loop.points[k];
+        Vec2 p = start;
+        BoundaryPoint q = truth_.Nearest(p);
+        bool on = std::abs(q.distance - level_) <= close;
+        for (int iter = 0; iter < 2 && !on; ++iter) {
+          const Vec2 d = p - q.point;
+          const double len = Norm(d);
+          if (!(len > 0.0)) break;
+          p = q.point + d * (level_ / len);
+          q = truth_.Nearest(p);
+          ++measurements_;
+          on = std::abs(q.distance - level_) <= close;
+        }
+        if (!on || !(Distance(p, start) <= bound)) {
+          const Vec2 e = axes_[l][k];
+          on = false;
+          for (double span = bound; span <= 8.0 * bound && !on; span *= 2.0) {
+            double t0 = -span, t1 = span;
+            measurements_ += 2;
+            if (!(truth_.SignedDistance(start + e * t0) < level_) ||
+                !(truth_.SignedDistance(start + e * t1) > level_)) {
+              continue;
+            }
+            for (int iter = 0; iter < 100; ++iter) {
+              const double t = 0.5 * (t0 + t1);
+              p = start + e * t;
+              q = truth_.Nearest(p);
+              ++measurements_;
+              if (std::abs(q.distance - level_) <= close) {
+                on = true;
+                break;
+              }
+              (q.distance > level_ ? t1 : t0) = t;
+            }
+          }
+        }
+        if (!on || !(truth_.SignedDistance(p) > 0.0)) {
+          Fail(result, absl::StrCat("a point of the approximated level near (", start.x, ", ",
+                                    start.y, ") does not move onto the exact offset"));
+          return false;
+        }
+        loop.points[k] = p;
+        loop.features[k] = q.feature;
+        loop.params[k] = q.t;
+      }
+      double area = 0.0;
+      for (size_t k = 0; k < loop.points.size(); ++k) {
+        area += Cross(loop.points[k], loop.points[(k + 1) % loop.points.size()]);
+      }
+      loop.signed_area = 0.5 * area;
+    }
+    return true;
+  }
+
   const Boundary& b_;
+  const Boundary& truth_;
+  const std::vector<SplineChord>* chords_;
+  double eps_;
   std::span<const Feature> features_;
   double h_;
+  double max_leaf_;
   double level_;
   RefineLimits limits_;
+  FeatureGrid grid_;
+  std::vector<uint32_t> near_;
+  std::vector<uint32_t> edge_;  // Crossings: one edge's candidates
+  std::vector<uint32_t> line_;  // OnLevel: the bracket's candidates
+  std::vector<double> dist_;    // PhiKeep's distances
   double scale_ = 1.0;
   double tiny_ = 0.0;
   double match_ = 0.0;
@@ -515,6 +1113,7 @@ class Refiner {
   uint64_t measurements_ = 0;
   uint32_t leaves_ = 0;
   std::vector<Crossing> crossings_;
+  std::vector<std::vector<Vec2>> axes_;  // per loop point: its leaf's axis e
   std::unordered_map<uint64_t, std::vector<int64_t>> bucket_;
 };
 
@@ -527,15 +1126,37 @@ RefineResult RefineLevel(const Boundary& boundary, const Box& box, double h, dou
     result.note = "no refinement for this grid or level";
     return result;
   }
+  // Splines: the refinement runs on chords within delta of them (design
+  // doc, "Splines"), with the band widened by eps = 2 delta.
+  const bool splines = std::any_of(boundary.features().begin(), boundary.features().end(),
+                                   [](const Feature& f) { return f.kind == FeatureKind::kBezier; });
+  Approximation approx;
+  double eps = 0.0;
+  if (splines) {
+    approx = Approximate(boundary, limits.min_cell / 8.0);
+    if (!approx.ok) {
+      RefineResult result;
+      result.note = "a spline could not be approximated within the tolerance for the refinement";
+      return result;
+    }
+    eps = 2.0 * approx.delta;
+    if (!(level > 2.0 * eps)) {
+      RefineResult result;
+      result.note = "the level is within the tolerance of a spline boundary";
+      return result;
+    }
+  }
+  const Boundary& measured = splines ? approx.boundary : boundary;
+  const std::vector<SplineChord>* chords = splines ? &approx.chords : nullptr;
   // A level that meets a square's corner exactly (or touches an edge) is
   // tried once more on squares shifted by another fraction of h.
-  RefineResult first =
-      Refiner(boundary, box, h, level, limits, Vec2{0.3183098861837907, 0.2718281828459045} * h)
-          .Run();
+  RefineResult first = Refiner(measured, boundary, chords, eps, box, h, level, limits,
+                               Vec2{0.3183098861837907, 0.2718281828459045} * h)
+                           .Run();
   if (first.certified || first.note.rfind(kDegenerate, 0) != 0) return first;
-  RefineResult second =
-      Refiner(boundary, box, h, level, limits, Vec2{0.5772156649015329, 0.6180339887498949} * h)
-          .Run();
+  RefineResult second = Refiner(measured, boundary, chords, eps, box, h, level, limits,
+                                Vec2{0.5772156649015329, 0.6180339887498949} * h)
+                            .Run();
   second.cells += first.cells;
   second.measurements += first.measurements;
   return second;

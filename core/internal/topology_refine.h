@@ -18,8 +18,16 @@
 // candidate features), paired within each leaf by their position across e,
 // and matched between neighbouring leaves into loops. A square that the
 // half-plane test cannot certify holds a critical point of phi near the level
-// (a pinch or a local maximum) or a spline; it is split until the test
-// passes or its side is below `min_cell`.
+// (a pinch or a local maximum); it is split until the test passes or its
+// side is below `min_cell`.
+//
+// Splines (design doc, "Splines"): a boundary with Bézier spans is refined on
+// an approximation by chords within min_cell/8 of them (|phi_true - phi| <=
+// min_cell/4 everywhere; the band is widened by that), each chord carrying
+// the cone of its span's normals, so that one axis e certifies both the
+// approximation and the true distance in every leaf; the loops are then the
+// true level's (same count, same nesting), and their points are moved onto
+// the true level.
 
 #ifndef POCKETING_CORE_INTERNAL_TOPOLOGY_REFINE_H_
 #define POCKETING_CORE_INTERNAL_TOPOLOGY_REFINE_H_
@@ -43,6 +51,19 @@ struct RefineLimits {
   // midpoint is within it of the level (pocket units; the request's
   // tolerance).
   double chord_tolerance = 1e-3;
+  // follow_level: trace the level between crossings (RefinedLoop::points
+  // dense to chord_tolerance); false keeps only the crossings with the
+  // leaves' edges (each chord then within a leaf: enough to count and
+  // compare loops, at a fraction of the cost). Without it, with splines, the
+  // crossings stay on the approximation's level (within min_cell/4 of the
+  // true one, not moved onto it), and RefinedLoop::features and ::params
+  // are empty.
+  bool follow_level = true;
+  // max_leaf: the largest square kept as a leaf (0: h, RefineLevel's
+  // argument). Any size is sound for the loops (a leaf is one the
+  // half-plane test certifies, whatever its side); h keeps the traced
+  // points at least as dense as the grid's.
+  double max_leaf = 0.0;
   // max_cells: squares visited (each costs one exact signed distance).
   uint64_t max_cells = uint64_t{1} << 21;
   // max_measurements: feature distances measured (candidate searches and
@@ -51,12 +72,17 @@ struct RefineLimits {
 };
 
 // RefinedLoop is one loop of the level: points on the exact offset (to
-// ~1e-12 relative), in order, the region above the level on the left, no
-// chord's midpoint farther than RefineLimits::chord_tolerance from the
-// level; and the nearest feature of each point.
+// ~1e-12 relative; ~1e-11 of the pocket's size with splines), in order, the
+// region above the level on the left, no chord's midpoint farther than
+// RefineLimits::chord_tolerance (+ min_cell/4 with splines) from the level;
+// and the nearest feature of each point, on the Boundary given to
+// RefineLevel (never the approximation's).
 struct RefinedLoop {
   std::vector<Vec2> points;
   std::vector<uint32_t> features;
+  // params[k]: the parameter of points[k]'s nearest point on features[k]
+  // (Boundary::Nearest), a seed for a Bézier feature's local search.
+  std::vector<double> params;
   double signed_area = 0.0;  // shoelace: > 0 counter-clockwise (an outer loop)
 };
 

@@ -15,6 +15,10 @@ pocketing_core_test(toolpath_test)
 pocketing_core_test(exact_offset_test)
 pocketing_core_test(coverage_test)
 pocketing_core_test(machining_test)
+pocketing_core_test(topology_refine_test)
+# The demo drawing (examples/plate.svg) through the client's own SVG reader.
+target_link_libraries(topology_refine_test PRIVATE pocketing_client_io pocketing_runner)
+target_compile_definitions(topology_refine_test PRIVATE POCKETING_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # region_test checks ResolveRegion against an independent boolean, Clipper 6.4
 # (libpolyclipping-dev, Boost Software License), linked to this test only.

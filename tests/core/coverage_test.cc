@@ -185,19 +185,22 @@ TEST(CoverageTest, ConcentricCirclesLeaveTheCentreDisc) {
   EXPECT_EQ(region.samples.size(), inside);
 }
 
-// The same pocket machined by the solver's own levels (exact arcs).
+// The same pocket machined by the solver's own levels (exact arcs), of
+// radius 49.99: levels 5, 14, ..., 41 (the last ring of radius 8.99) and
+// none at 50 (at radius 50 that level is the centre itself, where the tool
+// goes and leaves nothing).
 TEST(CoverageTest, SolverLevelsOfADiscLeaveTheCentreDisc) {
-  const double r = 5.0, s = 9.0;
+  const double r = 5.0, s = 9.0, last = 8.99;
   Pocket pocket;
-  pocket.boundary = CircleLoop({0.0, 0.0}, 50.0);
+  pocket.boundary = CircleLoop({0.0, 0.0}, 41.0 + last);
   Field f = SolveField(pocket, r / 16.0);
   const std::vector<Feature> toolpath = SolverToolpath(f.boundary, r, s);
   absl::StatusOr<CoverageReport> report = ComputeCoverage(*f.field, toolpath, Options(r, r));
   ASSERT_TRUE(report.ok()) << report.status();
   ASSERT_EQ(report->regions.size(), 1u);
-  const double rho = 9.0 - r - kTol, sub = f.field->grid().h / 6.0;
+  const double rho = last - r - kTol, sub = f.field->grid().h / 6.0;
   EXPECT_NEAR(report->residual_area, kPi * rho * rho, 2.0 * kPi * rho * sub * sub);
-  EXPECT_NEAR(report->max_cusp_height, 4.0, 1e-3);
+  EXPECT_NEAR(report->max_cusp_height, last - r, 1e-3);
 }
 
 // An annulus pocket (outer radius 50, island radius 10), R = 3, S = 5.9:

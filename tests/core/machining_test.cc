@@ -363,11 +363,13 @@ TEST(MachiningTest, AdaptStepoverRemovesTheResidual) {
   EXPECT_TRUE(again.regions.empty()) << again.residual_area;
 }
 
-// A disc pocket whose last ring leaves the centre (R = 5, S = 9: the centre
-// disc of radius 4): adapt_stepover adds the level that removes it.
+// A disc pocket whose last ring leaves the centre (radius 49.99, R = 5,
+// S = 9: the last ring at 41 leaves a centre disc of radius 3.99; at radius
+// 50 the next level would be the centre itself): adapt_stepover adds the
+// level that removes it.
 TEST(MachiningTest, AdaptStepoverClearsTheCentreOfADisc) {
   Pocket pocket;
-  pocket.boundary = CircleLoop({0.0, 0.0}, 50.0);
+  pocket.boundary = CircleLoop({0.0, 0.0}, 49.99);
   Plan plain = RunPlan(pocket, 5.0, 9.0, Defaults());
   ASSERT_TRUE(plain.status.ok());
   EXPECT_EQ(plain.summary.coverage.regions.size(), 1u);
@@ -377,7 +379,7 @@ TEST(MachiningTest, AdaptStepoverClearsTheCentreOfADisc) {
   ASSERT_TRUE(plan.status.ok());
   EXPECT_TRUE(plan.summary.coverage.regions.empty());
   // The innermost ring's radius is at most R + tol (the centre is reached).
-  EXPECT_LE(50.0 - plan.summary.offsets.back(), 5.0 + kTol);
+  EXPECT_LE(49.99 - plan.summary.offsets.back(), 5.0 + kTol);
 }
 
 // ---------------------------------------------------------------------------

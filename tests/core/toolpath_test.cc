@@ -668,13 +668,17 @@ struct CertifiedRun {
   JobRun run;
   int flagged = 0;
   int certified = 0;                    // levels flagged without certification that are not now
+  int corrected = 0;                    // levels not flagged either way whose loops changed
+  int extra = 0;                        // levels above every grid node only the rebuild found
   double max_error = 0.0;               // vertices, over the levels not in doubt
   double max_chord = 0.0;               // chord midpoints, over the rebuilt levels
   std::vector<double> below_tolerance;  // offsets left in doubt for a feature below it
 };
 
-// RunCertified runs kExact with and without certification and checks that
-// the levels the grid did not doubt are identical, bit for bit.
+// RunCertified runs kExact with and without certification. A level the
+// grid did not doubt is either identical, bit for bit, or was corrected
+// (the exact rebuild found other loops, or the grid's projection joined
+// pieces by chords): its chords are then checked like a rebuilt level's.
 CertifiedRun RunCertified(const Pocket& pocket, ToolpathOptions o) {
   CertifiedRun c;
   o.scheme = Scheme::kExact;
@@ -683,11 +687,16 @@ CertifiedRun RunCertified(const Pocket& pocket, ToolpathOptions o) {
   o.certify_topology = true;
   c.run = Generate(pocket, o);
   EXPECT_TRUE(plain.status.ok() && c.run.status.ok());
-  EXPECT_EQ(plain.levels.size(), c.run.levels.size());
+  // The exact rebuild may find a last level above every grid node (a loop
+  // smaller than a cell), never fewer levels.
+  EXPECT_LE(plain.levels.size(), c.run.levels.size());
+  EXPECT_LE(c.run.levels.size(), plain.levels.size() + 1);
   const Boundary boundary = Boundary::Build(pocket, o.tolerance);
-  for (size_t k = 0; k < std::min(plain.levels.size(), c.run.levels.size()); ++k) {
-    const OffsetLevel& before = plain.levels[k];
+  const OffsetLevel none;  // before a level only the rebuild found: no loops
+  for (size_t k = 0; k < c.run.levels.size(); ++k) {
+    const OffsetLevel& before = k < plain.levels.size() ? plain.levels[k] : none;
     const OffsetLevel& after = c.run.levels[k];
+    if (k >= plain.levels.size()) ++c.extra;
     if (after.topology_unresolved) {
       // Only a feature below the tolerance may stay in doubt (the caller
       // checks that it is real).
@@ -698,15 +707,30 @@ CertifiedRun RunCertified(const Pocket& pocket, ToolpathOptions o) {
       }
     }
     if (before.topology_unresolved && !after.topology_unresolved) ++c.certified;
+    bool corrected = false;
+    auto same_loops = [](const OffsetLevel& a, const OffsetLevel& b) {
+      bool same = a.contours.size() == b.contours.size();
+      for (size_t i = 0; same && i < a.contours.size(); ++i) {
+        same = a.contours[i].points == b.contours[i].points;
+      }
+      return same;
+    };
     if (!before.topology_unresolved) {
-      EXPECT_FALSE(after.topology_unresolved);
-      EXPECT_EQ(before.topology_note, after.topology_note);
-      EXPECT_EQ(before.contours.size(), after.contours.size()) << "level " << k;
-      for (size_t i = 0; i < std::min(before.contours.size(), after.contours.size()); ++i) {
-        EXPECT_EQ(before.contours[i].points, after.contours[i].points) << "level " << k;
+      // The rebuild may find a critical value within the tolerance of a
+      // level the grid did not doubt (counted in below_tolerance above).
+      if (!after.topology_unresolved) {
+        EXPECT_EQ(before.topology_note, after.topology_note);
+      }
+      const bool same = same_loops(before, after);
+      if (!same) {
+        corrected = true;
+        ++c.corrected;
+      }
+      for (size_t i = 0; same && i < before.contours.size(); ++i) {
         // Parents index the previous level, which certification may have
         // rebuilt.
-        if (k == 0 || !plain.levels[k - 1].topology_unresolved) {
+        if (k == 0 ||
+            (k < plain.levels.size() && same_loops(plain.levels[k - 1], c.run.levels[k - 1]))) {
           EXPECT_EQ(before.contours[i].parent, after.contours[i].parent) << "level " << k;
         }
       }
@@ -716,10 +740,11 @@ CertifiedRun RunCertified(const Pocket& pocket, ToolpathOptions o) {
       for (size_t i = 0; i < contour.points.size(); ++i) {
         const Vec2 p = contour.points[i];
         const Vec2 q = contour.points[(i + 1) % contour.points.size()];
-        c.max_error = std::max(c.max_error, std::abs(boundary.SignedDistance(p) - after.offset));
-        if (before.topology_unresolved) {  // rebuilt; the grid's own chords are not checked
-          c.max_chord = std::max(c.max_chord,
-                                 std::abs(boundary.SignedDistance(Lerp(p, q, 0.5)) - after.offset));
+        c.max_error =
+            std::max(c.max_error, std::abs(boundary.SignedDistance(p) - after.contour_offset));
+        if (before.topology_unresolved || corrected) {  // rebuilt; the grid's chords are not
+          c.max_chord = std::max(c.max_chord, std::abs(boundary.SignedDistance(Lerp(p, q, 0.5)) -
+                                                       after.contour_offset));
         }
       }
     }
@@ -843,6 +868,107 @@ TEST(ToolpathCertifiedTest, SmallLateLoopIsPresentOnTheOffset) {
   }
 }
 
+TEST(ToolpathCertifiedTest, LoopAboveEveryGridNodeGetsItsLevel) {
+  // A circle of radius 100: phi peaks at 100 at the centre, which sits
+  // between grid nodes, so the largest node value m is below 100. A level
+  // between m and 100 is a circle the grid cannot see: the exact rebuild
+  // gives it (one loop, radius 100 - L, on the offset); without
+  // certification there is no level, only a warning.
+  Pocket p;
+  const Vec2 centre{0.37, 0.61};
+  p.boundary = CircleLoop(centre, 100);
+  for (double h : {2.0, 1.0}) {
+    // The planned grid, its nodes moved off the centre.
+    Grid grid = PlanGrid(Boundary::Build(p, kDefaultTolerance).bounds(),
+                         Options(Scheme::kExact, 3.5, 4, h), uint64_t{1} << 26);
+    grid.origin = grid.origin - Vec2{0.37 * h, 0.61 * h};
+    grid.width += 1;
+    grid.height += 1;
+    const JobRun probe = Generate(p, Options(Scheme::kExact, 3.5, 4, h), grid);
+    ASSERT_TRUE(probe.status.ok());
+    const double m = probe.summary.max_distance;
+    ASSERT_LT(m, 100.0 - 1e-3) << "h = " << h;
+    ToolpathOptions o = Options(Scheme::kExact, 0.5 * (m + 100.0), 1.0, h);
+    o.certify_topology = false;
+    const JobRun plain = Generate(p, o, grid);
+    ASSERT_TRUE(plain.status.ok());
+    EXPECT_TRUE(plain.levels.empty()) << "h = " << h;
+    o.certify_topology = true;
+    const JobRun run = Generate(p, o, grid);
+    ASSERT_TRUE(run.status.ok());
+    ASSERT_EQ(run.levels.size(), 1u) << "h = " << h;
+    const OffsetLevel& level = run.levels[0];
+    EXPECT_FALSE(level.topology_unresolved) << level.topology_note;
+    ASSERT_EQ(level.contours.size(), 1u);
+    for (Vec2 q : level.contours[0].points) {
+      EXPECT_NEAR(Distance(q, centre), 100.0 - o.tool_radius, 1e-9);
+    }
+    EXPECT_EQ(run.summary.certified_levels, 1u);
+  }
+}
+
+TEST(ToolpathCertifiedTest, LevelThroughAnExactPinchIsCertifiedHalfAToleranceBelow) {
+  // A 100 x 60 rectangle with a round island of radius 10 at its centre:
+  // the gaps to the long walls are 20, so at L = 10 the island's offset
+  // touches the walls' at (50, 10) and (50, 50), two pinches exactly on
+  // the level (a gap of one tool diameter, as drawn in real parts). No
+  // loops can be certified at L; those of L - tolerance/2 can: one outer
+  // loop and one hole (the necks still open, about 2·sqrt(2·10·5e-4) =
+  // 0.2 wide), every vertex on that offset.
+  Pocket p;
+  p.boundary = RectangleLoop(0, 0, 100, 60);
+  p.islands.push_back(CircleLoop({50, 30}, 10));
+  for (double h : {1.0, 0.5}) {
+    ToolpathOptions o = Options(Scheme::kExact, 10, 4, h);
+    o.max_levels = 1;
+    const JobRun run = Generate(p, o);
+    ASSERT_TRUE(run.status.ok());
+    ASSERT_EQ(run.levels.size(), 1u);
+    const OffsetLevel& level = run.levels[0];
+    EXPECT_FALSE(level.topology_unresolved) << level.topology_note;
+    EXPECT_EQ(level.offset, 10.0);
+    EXPECT_EQ(level.contour_offset, 10.0 - kDefaultTolerance / 2.0);
+    int holes = 0;
+    for (const Contour& c : level.contours) holes += c.is_hole;
+    EXPECT_EQ(level.contours.size(), 2u) << "h = " << h;
+    EXPECT_EQ(holes, 1) << "h = " << h;
+    const Boundary boundary = Boundary::Build(p, kDefaultTolerance);
+    for (const Contour& c : level.contours) {
+      for (Vec2 q : c.points) {
+        EXPECT_NEAR(boundary.SignedDistance(q), level.contour_offset, 1e-9);
+      }
+    }
+    bool warned = false;
+    for (const std::string& w : run.summary.warnings) {
+      warned |= w.find("pinch or peak") != std::string::npos;
+    }
+    EXPECT_TRUE(warned);
+  }
+}
+
+TEST(ToolpathCertifiedTest, RebuildPastItsBoundIsFlaggedSayingSo) {
+  // With a bound of 16 squares per level no level can be decided: each is
+  // flagged, its note naming the bound, and keeps the grid's loops (the
+  // same as with certification off).
+  Pocket p;
+  p.boundary = RectangleLoop(0, 0, 60, 40);
+  p.islands.push_back(CircleLoop({30, 20}, 6));
+  ToolpathOptions o = Options(Scheme::kExact, 3, 4, 1);
+  o.certify_max_squares = 16;
+  const JobRun run = Generate(p, o);
+  o.certify_topology = false;
+  const JobRun plain = Generate(p, o);
+  ASSERT_TRUE(run.status.ok() && plain.status.ok());
+  ASSERT_EQ(run.levels.size(), plain.levels.size());
+  ASSERT_FALSE(run.levels.empty());
+  for (size_t k = 0; k < run.levels.size(); ++k) {
+    EXPECT_TRUE(run.levels[k].topology_unresolved) << k;
+    EXPECT_NE(run.levels[k].topology_note.find("work bound (16 squares"), std::string::npos)
+        << run.levels[k].topology_note;
+    EXPECT_EQ(run.levels[k].contours.size(), plain.levels[k].contours.size());
+  }
+}
+
 // StarWithIslands is a seeded random star polygon (radius 60 to 100) with
 // small polygonal and circular islands.
 Pocket StarWithIslands(uint32_t seed) {
@@ -919,7 +1045,7 @@ TEST(ToolpathCertifiedTest, ExampleFig10JobKeepsItsLevelsAndCertifiesThePinch) {
 }
 
 TEST(ToolpathCertifiedTest, RandomStarsWithIslandsHaveTheRastersLoopCounts) {
-  int compared = 0, certified = 0, polylines = 0;
+  int compared = 0, certified = 0, polylines = 0, corrected = 0, extra = 0;
   for (uint32_t seed = 1; seed <= 6; ++seed) {
     const Pocket pocket = StarWithIslands(seed);
     const RasterField field = SampleField(Boundary::Build(pocket, kDefaultTolerance), 0.25);
@@ -938,6 +1064,8 @@ TEST(ToolpathCertifiedTest, RandomStarsWithIslandsHaveTheRastersLoopCounts) {
             << what << " offset " << offset;
       }
       certified += c.certified;
+      corrected += c.corrected;
+      extra += c.extra;
       compared += ExpectRasterCounts(c.run, field, 0.15, what);
       // Lines and arcs only: a polyline is a certified level whose loops the
       // projection could not turn into pieces (the refined points are kept).
@@ -953,8 +1081,9 @@ TEST(ToolpathCertifiedTest, RandomStarsWithIslandsHaveTheRastersLoopCounts) {
     }
   }
   std::printf(
-      "random stars: %d levels compared with the raster, %d certified (%d kept as polylines)\n",
-      compared, certified, polylines);
+      "random stars: %d levels compared with the raster, %d certified (%d kept as polylines), "
+      "%d the grid did not doubt corrected, %d found above every node\n",
+      compared, certified, polylines, corrected, extra);
   EXPECT_GT(compared, 100);
   EXPECT_GT(certified, 10);
 }

@@ -249,9 +249,13 @@ double ExpectPointsInside(const Events& job, const v1::GenerateToolpathRequest& 
           ADD_FAILURE() << "level " << level->index() << ": (" << p.x() << ", " << p.y()
                         << ") is not inside the pocket (phi " << phi << ")";
         }
-        worst = std::max(worst, std::abs(phi - level->offset()));
+        worst = std::max(worst, std::abs(phi - level->contour_offset()));
       }
     }
+    // The contours lie on contour_offset: the level's offset, or at most
+    // half the tolerance below it (a level at a pinch or peak).
+    EXPECT_LE(level->offset() - level->contour_offset(), 0.5 * request.tolerance() + 1e-15);
+    EXPECT_GE(level->offset() - level->contour_offset(), 0.0);
   }
   EXPECT_EQ(outside, 0);
   return worst;
@@ -402,6 +406,7 @@ Events Normalized(Events events) {
       s->clear_march_seconds();
       s->clear_contour_seconds();
       s->clear_total_seconds();
+      s->clear_certify_seconds();
       if (s->has_machining()) {
         s->mutable_machining()->clear_coverage_seconds();
         s->mutable_machining()->clear_plan_seconds();

@@ -155,6 +155,37 @@ TEST(JobRunnerTest, ServerChosenGridStaysWithinLimit) {
   EXPECT_GT(job.grid.h, 0.5 / 4);  // coarsened from min(R, S) / 4 to fit
 }
 
+TEST(JobRunnerTest, SummarySaysWhichGridAndWhy) {
+  // Chosen and coarsened to fit: the summary names min(R, S)/4, the limit,
+  // and the rebuild's bound per level, which is the same limit.
+  JobLimits limits;
+  limits.max_grid_nodes = 20000;
+  v1::GenerateToolpathRequest exact = RectangleRequest(100, 100, 0.5, 0.5, 0.0);
+  exact.set_scheme(v1::SCHEME_EXACT);
+  const Events coarse = RunRequest(exact, limits);
+  ASSERT_TRUE(coarse.status.ok()) << coarse.status.error_message();
+  const v1::JobSummary& summary = coarse.events.back().summary();
+  EXPECT_NE(summary.grid_choice().find("chosen: min(R, S)/4 = 0.125"), std::string::npos)
+      << summary.grid_choice();
+  EXPECT_NE(summary.grid_choice().find("coarsened to fit max_grid_nodes 20000"), std::string::npos)
+      << summary.grid_choice();
+  EXPECT_NE(summary.grid_choice().find("at most 20000 per level"), std::string::npos)
+      << summary.grid_choice();
+  EXPECT_EQ(summary.certified_levels(), summary.level_count());
+  EXPECT_GT(summary.certify_squares(), 0u);
+  // Requested, and a grid scheme: the grid decides, its doubts flagged.
+  v1::GenerateToolpathRequest request = RectangleRequest(30, 30, 1.0, 1.0, 0.5);
+  request.set_scheme(v1::SCHEME_MULTI_STENCIL);
+  const Events grid = RunRequest(request);
+  ASSERT_TRUE(grid.status.ok());
+  const v1::JobSummary& plain = grid.events.back().summary();
+  EXPECT_NE(plain.grid_choice().find("h = 0.5 (requested)"), std::string::npos)
+      << plain.grid_choice();
+  EXPECT_NE(plain.grid_choice().find("the grid decides the levels' loops"), std::string::npos)
+      << plain.grid_choice();
+  EXPECT_EQ(plain.certified_levels(), 0u);
+}
+
 TEST(JobRunnerTest, StopEndsTheJobAfterTheCurrentLevel) {
   const v1::GenerateToolpathRequest request = RectangleRequest(40, 40, 1.0, 1.0, 0.1);
   int levels = 0;

@@ -159,6 +159,7 @@ void ExpectEmbeddedEqualsRemote(const v1::GenerateToolpathRequest& request,
     s->clear_march_seconds();
     s->clear_contour_seconds();
     s->clear_total_seconds();
+    s->clear_certify_seconds();
     if (s->has_machining()) {
       s->mutable_machining()->clear_coverage_seconds();
       s->mutable_machining()->clear_plan_seconds();
