@@ -346,7 +346,6 @@ class Refiner {
         chords_(chords),
         eps_(eps),
         features_(boundary.features()),
-        h_(h),
         max_leaf_(limits.max_leaf > 0.0 ? limits.max_leaf : h),
         level_(level),
         limits_(limits),
@@ -1094,7 +1093,6 @@ class Refiner {
   const std::vector<SplineChord>* chords_;
   double eps_;
   std::span<const Feature> features_;
-  double h_;
   double max_leaf_;
   double level_;
   RefineLimits limits_;
