@@ -81,9 +81,10 @@ class OffsetProjector {
 
   // ProjectPoints is Project for a loop known only by its points (no grid
   // edges): `features[k]` is the nearest feature of points[k] (Boundary::
-  // Nearest; lines and arcs, which need no parameter seed), and
-  // `signed_area` the loop's shoelace area (its orientation). Used for the
-  // loops of certified levels (internal/topology_refine.h).
+  // Nearest; a spline feature starts from t = 0 and, where that does not
+  // reach, from the feature's global closest point), and `signed_area` the
+  // loop's shoelace area (its orientation). Used for the loops of certified
+  // levels (internal/topology_refine.h).
   Contour ProjectPoints(std::span<const Vec2> points, std::span<const uint32_t> features,
                         double signed_area, double level, ProjectionStats* stats);
 
