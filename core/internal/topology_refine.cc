@@ -568,10 +568,11 @@ class Refiner {
       // the arc's start in its own direction: [umin, umax], or through 0
       // when it wraps.
       const double sweep = std::abs(feature.sweep_angle);
+      const bool partial = sweep < 2.0 * kPi * (1.0 - 1e-12);
+      const double sign = feature.sweep_angle >= 0.0 ? 1.0 : -1.0;
+      double umin = std::numeric_limits<double>::infinity(), umax = -umin;
       bool radial = true, ends = false;
-      if (sweep < 2.0 * kPi * (1.0 - 1e-12)) {
-        const double sign = feature.sweep_angle >= 0.0 ? 1.0 : -1.0;
-        double umin = std::numeric_limits<double>::infinity(), umax = -umin;
+      if (partial) {
         for (const Vec2& q : corners) {
           double u = sign * (std::atan2(q.y - z.y, q.x - z.x) - feature.start_angle);
           u = std::fmod(u, 2.0 * kPi);
@@ -583,18 +584,9 @@ class Refiner {
         radial = wraps || umin <= sweep + 1e-9;  // some point's foot may be inside
         ends = !(!wraps && umin > 1e-9 && umax < sweep - 1e-9);
       }
-      if (radial && finest && sweep < 2.0 * kPi * (1.0 - 1e-12)) {
+      if (radial && finest && partial) {
         // At the finest depth (design doc, "Arc centres"): only the radials
         // of the span's part of the square's angular range.
-        const double sign = feature.sweep_angle >= 0.0 ? 1.0 : -1.0;
-        double umin = std::numeric_limits<double>::infinity(), umax = -umin;
-        for (const Vec2& q : corners) {
-          double u = sign * (std::atan2(q.y - z.y, q.x - z.x) - feature.start_angle);
-          u = std::fmod(u, 2.0 * kPi);
-          if (u < 0.0) u += 2.0 * kPi;
-          umin = std::min(umin, u);
-          umax = std::max(umax, u);
-        }
         const bool outside = dmax > feature.radius, inside = dmin < feature.radius;
         if (umax - umin < kPi) {
           const double u0 = std::max(0.0, umin - 1e-9), u1 = std::min(sweep, umax + 1e-9);
