@@ -235,8 +235,10 @@ TEST_F(FaultTest, DeadlinePassingDuringValidationRunsNothing) {
   EXPECT_TRUE(WaitUntil([this] { return Stats().deadline_exceeded == 1; }, kWait));
   EXPECT_EQ(Stats().accepted, 0u);
   EXPECT_TRUE(PoolIdle());
-  // The same request with time to spare is valid and runs.
-  const StreamResult on_time = testing::RunStream(*stub_, request, milliseconds(60000));
+  // The same request with time to spare is valid and runs (the exact
+  // topology certificate of its 8 levels against 10^5 pieces takes ~20 s
+  // in a release build and ~60 s under ASan: time to spare is 200 s).
+  const StreamResult on_time = testing::RunStream(*stub_, request, milliseconds(200000));
   EXPECT_TRUE(on_time.status.ok()) << on_time.status.error_message();
 }
 
