@@ -16,5 +16,6 @@ add_library(pocketing_core STATIC
   internal/node_array.cc
 )
 target_include_directories(pocketing_core PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(pocketing_core PUBLIC absl::status absl::statusor absl::strings)
+target_link_libraries(pocketing_core PUBLIC absl::status absl::statusor absl::strings
+                                            absl::flat_hash_map)
 set_target_properties(pocketing_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -139,6 +139,28 @@ class Projection {
     }
     std::optional<LoopPoint> x = Intersection(a, b);
     if (!x) return false;
+    // Two features that meet at a corner are both at the corner's distance
+    // all along the circle about it, so the intersection can be a point of
+    // that circle: it belongs to the corner's joint, with a tangential break
+    // on either side (a and b may lie on a third element's far side).
+    for (const bool first : {true, false}) {
+      const Element e = first ? x->before : x->after;
+      if (e.kind != ElementKind::kFeature) continue;
+      const double t = first ? x->t_before : x->t_after;
+      const Element joint =
+          ElementOf(e.feature, CurvePoint{t, PointAt(features_[e.feature], t), level_});
+      if (joint.kind != ElementKind::kJoint || joint == a.after || joint == b.before) continue;
+      if (depth >= 3) return false;
+      LoopPoint c = *x;
+      c.before = c.after = joint;
+      c.is_break = false;
+      std::vector<LoopPoint> left, right;
+      if (!Breaks(a, c, depth + 1, &left) || !Breaks(c, b, depth + 1, &right)) return false;
+      out->insert(out->end(), left.begin(), left.end());
+      out->push_back(c);
+      out->insert(out->end(), right.begin(), right.end());
+      return true;
+    }
     const std::optional<BoundaryPoint> nearer = b_.NearestWithin(x->point, level_ - eps_);
     if (!nearer) {
       out->push_back(*x);
@@ -160,6 +182,101 @@ class Projection {
     if (!b_.NearestWithin(c->point, level_ - eps_)) out->push_back(*c);
     out->insert(out->end(), right.begin(), right.end());
     return true;
+  }
+
+  // ChainBreaks finds the breaks between a and b when the elements between
+  // them along one boundary loop have pieces shorter than the grid shows (a
+  // fine polygon's edges and corner circles at a small offset): a chain of
+  // tangential breaks, one at every joint from a's element to b's, in loop
+  // order one way or the other. Every break and the midpoint of every piece
+  // in between must lie on the level (no feature nearer), and the pieces
+  // must be short (together at most twice the chord a-b plus 2h), so a
+  // chain through a concave corner, around a loop the wrong way or across a
+  // piece another feature cuts is refused; so are splines. Appends the
+  // breaks and returns true, or returns false with `out` unchanged.
+  bool ChainBreaks(const LoopPoint& a, const LoopPoint& b, std::vector<LoopPoint>* out) const {
+    const Element ea = a.after, eb = b.before;
+    if (ea.kind == ElementKind::kChord || eb.kind == ElementKind::kChord || ea == eb) return false;
+    if (b_.loop_of(ea.feature) != b_.loop_of(eb.feature)) return false;
+    const double side = b_.region_on_left(b_.loop_of(ea.feature)) ? 1.0 : -1.0;
+    // The offset point of feature f's end t on the region's side.
+    auto offset_at = [&](uint32_t f, double t) {
+      return PointAt(features_[f], t) + LeftNormal(TangentAt(features_[f], t)) * (side * level_);
+    };
+    auto on_level = [&](Vec2 x) { return !b_.NearestWithin(x, level_ - eps_); };
+    const double budget = 2.0 * (Distance(a.point, b.point) + h_);
+    constexpr int kMaxSteps = 12;  // elements: six edges and their corners
+    std::vector<LoopPoint> chain;
+    for (const bool forward : {true, false}) {
+      chain.clear();
+      Element e = ea;
+      Vec2 last = a.point;
+      double length = 0.0;
+      bool ok = false;
+      for (int step = 0; step < kMaxSteps; ++step) {
+        // Splines' offsets can fold at a joint (TangentialBreak's checks):
+        // not for a chain.
+        if (features_[e.feature].kind == FeatureKind::kBezier) break;
+        // The next element along the loop, and the joint between them: the
+        // end t_from of e's feature (a joint's: its centre) and the end
+        // t_to of the next one's.
+        Element next;
+        double t_from = 0.0, t_to = 0.0;
+        if (forward) {
+          if (e.kind == ElementKind::kFeature) {
+            const uint32_t n = b_.NextFeature(e.feature);
+            next = {corner_at_start_[n] ? ElementKind::kJoint : ElementKind::kFeature, n};
+            t_from = 1.0;
+          } else {
+            next = {ElementKind::kFeature, e.feature};
+          }
+          t_to = 0.0;
+        } else {
+          if (e.kind == ElementKind::kFeature) {
+            next = corner_at_start_[e.feature]
+                       ? Element{ElementKind::kJoint, e.feature}
+                       : Element{ElementKind::kFeature, b_.PreviousFeature(e.feature)};
+            t_from = 0.0;
+          } else {
+            next = {ElementKind::kFeature, b_.PreviousFeature(e.feature)};
+          }
+          t_to = 1.0;
+        }
+        if (features_[next.feature].kind == FeatureKind::kBezier) break;
+        // The break lies on the feature side's normal at the joint.
+        const Vec2 x = e.kind == ElementKind::kFeature ? offset_at(e.feature, t_from)
+                                                       : offset_at(next.feature, t_to);
+        if (!on_level(x)) break;
+        if (step > 0) {
+          // The whole piece of e between the previous break and this one.
+          Vec2 mid;
+          if (e.kind == ElementKind::kFeature) {
+            mid = offset_at(e.feature, 0.5);
+          } else {
+            const Vec2 c = PointAt(features_[e.feature], 0.0);
+            const Vec2 d = (last - c) + (x - c);
+            if (!(Norm(d) > 0.0)) break;
+            mid = c + d * (level_ / Norm(d));
+          }
+          if (!on_level(mid)) break;
+        }
+        length += Distance(last, x);
+        if (length > budget) break;
+        chain.push_back(MakeBreak(x, e, e.kind == ElementKind::kFeature ? t_from : 0.0, next,
+                                  next.kind == ElementKind::kFeature ? t_to : 0.0));
+        last = x;
+        e = next;
+        if (e == eb) {
+          ok = Distance(last, b.point) <= budget;
+          break;
+        }
+      }
+      if (ok) {
+        out->insert(out->end(), chain.begin(), chain.end());
+        return true;
+      }
+    }
+    return false;
   }
 
   // NeedsBreak reports whether consecutive points a and b are on different
@@ -824,7 +941,9 @@ Contour OffsetProjector::Project(const ContourLoop& loop, double level,
     seq.push_back(a);
     if (!proj.NeedsBreak(a, b)) continue;
     std::vector<LoopPoint> breaks;
-    if (proj.Breaks(a, b, 0, &breaks)) {
+    // The general search, then a chain along the loop (a fine polygon's
+    // pieces shorter than the grid shows).
+    if (proj.Breaks(a, b, 0, &breaks) || proj.ChainBreaks(a, b, &breaks)) {
       seq.insert(seq.end(), breaks.begin(), breaks.end());
     } else {
       // Join with a straight chord from a to b.

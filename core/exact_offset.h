@@ -25,6 +25,10 @@
 //     Newton-Raphson on d_a(x) = L, d_b(x) = L, where d is the distance to
 //     the element and its gradient the unit vector from the foot point.
 //     A third element nearer at the intersection is inserted in between.
+//     Where that fails because several elements lie between the two points
+//     along one boundary loop (a fine polygon's edges and corner circles,
+//     shorter than h), the chain of their tangential breaks is inserted,
+//     each break and each piece's midpoint checked to be on the level.
 //  3. Each piece between two break points is regenerated from its element
 //     alone: a line from break to break, arcs subdivided so that the chord
 //     error is at most the tolerance, spline offsets sampled adaptively to the

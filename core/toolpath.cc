@@ -587,7 +587,15 @@ class LevelBuilder {
       // A nudged level has features about sqrt(tolerance·L) wide (the
       // necks a pinch opens): a smaller budget, so that a level that cannot
       // be certified either way costs a fraction of a second, not seconds.
-      limits.max_cells = std::min<uint64_t>(limits.max_cells, uint64_t{1} << 19);
+      // Once a level has been certified, its cost sets the scale: a nudge
+      // may take 64 times the most squares any level took (at least 2^15),
+      // so that a ridge (a strip no budget certifies) in a small job fails
+      // in milliseconds, not in the 1.6 s that 2^19 squares take.
+      uint64_t cap = uint64_t{1} << 19;
+      if (max_level_squares_ > 0) {
+        cap = std::clamp<uint64_t>(64 * max_level_squares_, uint64_t{1} << 15, cap);
+      }
+      limits.max_cells = std::min<uint64_t>(limits.max_cells, cap);
       limits.max_measurements = uint64_t{1} << 24;
     }
     const Box box{grid_.origin, grid_.Position(grid_.width - 1, grid_.height - 1)};
@@ -596,6 +604,7 @@ class LevelBuilder {
     certify_stats_.seconds += SecondsSince(start);
     certify_stats_.squares += refined.cells;
     certify_stats_.measurements += refined.measurements;
+    if (refined.certified) max_level_squares_ = std::max(max_level_squares_, refined.cells);
     return refined;
   }
 
@@ -618,7 +627,8 @@ class LevelBuilder {
     const double near = std::max(2.0 * tolerance_, 0.5 * grid_.h) + 1e-9 * scale;
     double farthest = 0.0;
     // Buckets of side `cell` > near: a segment within `near` of p has its
-    // box in p's bucket or a neighbour.
+    // box in a bucket that the square [p - near, p + near] meets (one,
+    // mostly; at most four).
     const double cell = std::max({grid_.h, 4.0 * near, scale / 4096.0});
     auto key = [&](int64_t x, int64_t y) {
       return static_cast<uint64_t>(x) * 0x9E3779B97F4A7C15ull ^ static_cast<uint64_t>(y);
@@ -635,6 +645,13 @@ class LevelBuilder {
     for (uint32_t m = 0; m < contours.size(); ++m) {
       const size_t first = pieces.size();
       for (const Segment& segment : contours[m].segments) {
+        if (const Line* line = std::get_if<Line>(&segment)) {
+          Feature& f = pieces.emplace_back();
+          f.kind = FeatureKind::kLine;
+          f.a = line->start;
+          f.b = line->end;
+          continue;
+        }
         std::vector<Feature> parts = Decompose(segment, 0);
         for (Feature& f : parts) pieces.push_back(std::move(f));
       }
@@ -686,12 +703,13 @@ class LevelBuilder {
     for (const internal::RefinedLoop& loop : loops) {
       int64_t match = -1;
       for (const Vec2 p : loop.points) {
-        const int64_t bx = bucket_of(p.x, origin.x), by = bucket_of(p.y, origin.y);
+        const int64_t bx0 = bucket_of(p.x - near, origin.x), bx1 = bucket_of(p.x + near, origin.x);
+        const int64_t by0 = bucket_of(p.y - near, origin.y), by1 = bucket_of(p.y + near, origin.y);
         int64_t here = -1;
         double nearest = std::numeric_limits<double>::infinity();
-        for (int64_t dy = -1; dy <= 1; ++dy) {
-          for (int64_t dx = -1; dx <= 1; ++dx) {
-            const uint64_t b = key(bx + dx, by + dy);
+        for (int64_t by = by0; by <= by1; ++by) {
+          for (int64_t bx = bx0; bx <= bx1; ++bx) {
+            const uint64_t b = key(bx, by);
             auto it = std::lower_bound(index.begin(), index.end(), std::make_pair(b, uint32_t{0}));
             for (; it != index.end() && it->first == b; ++it) {
               const double d = ClosestPoint(pieces[it->second], p).distance;
@@ -805,6 +823,7 @@ class LevelBuilder {
   double tolerance_;
   bool certify_ = false;
   uint64_t max_squares_ = 0;
+  uint64_t max_level_squares_ = 0;  // the most squares a certified level took (Refine)
   std::optional<OffsetProjector> projector_;
   ProjectionStats projection_stats_;
   CertifyStats certify_stats_;

@@ -17,6 +17,7 @@
 #include <utility>
 #include <vector>
 
+#include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"
 #include "core/internal/bezier.h"
 #include "core/internal/geometry_internal.h"
@@ -350,6 +351,19 @@ class Refiner {
         level_(level),
         limits_(limits),
         grid_(boundary.features(), h) {
+    // The joint at the start of every feature: the tangents arriving (the
+    // previous feature's at its end) and leaving (design doc, "Joints").
+    // Without splines only: an approximation's chord ends stand for points
+    // of a true span, whose own cones are added as they are.
+    if (chords_ == nullptr) {
+      joint_in_.resize(features_.size());
+      joint_stamp_.assign(features_.size(), 0);
+      joint_out_.resize(features_.size());
+      for (uint32_t f = 0; f < features_.size(); ++f) {
+        joint_in_[f] = TangentAt(features_[b_.PreviousFeature(f)], 1.0);
+        joint_out_[f] = TangentAt(features_[f], 0.0);
+      }
+    }
     const Box& bounds = truth.bounds();
     scale_ = std::max({1.0, bounds.width(), bounds.height(), std::abs(level)});
     tiny_ = 1e-12 * scale_;
@@ -374,15 +388,25 @@ class Refiner {
 
   RefineResult Run() {
     RefineResult result;
+    // A square's candidates are a subset of its parent's (design doc,
+    // "Candidate index": a child's reach ball about its centre lies in the
+    // parent's): `cand` is the range of pool_ holding the nearest ancestor's
+    // list (empty: none yet, the feature grid is asked). The pool is a
+    // stack: a square popped truncates it to its own range, dropping the
+    // lists of its siblings' finished subtrees.
     struct Cell {
       int64_t i, j;  // lower-left corner, in units of the finest level
       int depth;
+      uint32_t cand_begin = 0, cand_end = 0;
+      bool inherited = false;
     };
     std::vector<Cell> stack = {{0, 0, 0}};
+    pool_.clear();
     const double sqrt_half = std::sqrt(0.5);
     while (!stack.empty()) {
       const Cell cell = stack.back();
       stack.pop_back();
+      pool_.resize(cell.cand_end);
       if (++result.cells > limits_.max_cells || measurements_ > limits_.max_measurements) {
         return Fail(result,
                     absl::StrCat("the refinement would exceed its work bound (", limits_.max_cells,
@@ -393,15 +417,34 @@ class Refiner {
       const double side = hi.x - lo.x;
       const double r = side * sqrt_half;
       const Vec2 c = (lo + hi) * 0.5;
-      const double phi_c = b_.SignedDistance(c);
       // Lipschitz: no point of the level in the closed square (of phi, and
-      // of phi_true when it is within eps_ of phi).
+      // of phi_true when it is within eps_ of phi). A square whose centre
+      // has nothing within L + r (+ margins) is cleared by the bounded
+      // search alone (|phi(c)| > L + r either side of the boundary).
+      const double bound = level_ + r + eps_ + 2.0 * tiny_;
+      const std::optional<BoundaryPoint> nearest = b_.NearestWithin(c, bound);
+      if (!nearest) continue;
+      const double phi_c = nearest->distance < std::numeric_limits<double>::infinity()
+                               ? nearest->distance * b_.Side(c, *nearest)
+                               : b_.SignedDistance(c);
       if (!(std::abs(phi_c - level_) <= r + eps_ + tiny_)) continue;
       bool certified = false;
+      uint32_t cand_begin = cell.cand_begin, cand_end = cell.cand_end;
+      bool inherited = cell.inherited;
       if (side <= max_leaf_ * (1.0 + 1e-12)) {
-        const Leaf leaf = Classify(lo, hi, c, phi_c, r, cell.depth >= depth_);
+        const std::span<const uint32_t> from =
+            inherited ? std::span<const uint32_t>(pool_.data() + cand_begin, cand_end - cand_begin)
+                      : std::span<const uint32_t>();
+        const Leaf leaf = Classify(lo, hi, c, phi_c, r, cell.depth >= depth_, inherited, from);
+        if (leaf.measured && !leaf.ok) {
+          // The children filter this square's list.
+          cand_begin = static_cast<uint32_t>(pool_.size());
+          pool_.insert(pool_.end(), leaf.features.begin(), leaf.features.end());
+          cand_end = static_cast<uint32_t>(pool_.size());
+          inherited = true;
+        }
         if (leaf.ok) {
-          if (!Crossings(lo, hi, leaf)) {
+          if (!Crossings(lo, hi, cell.i, cell.j, span, leaf)) {
             return Fail(result, absl::StrCat(kDegenerate, " (or two crossings lie within ", tiny_,
                                              ") near (", c.x, ", ", c.y, ")"));
           }
@@ -424,7 +467,8 @@ class Refiner {
       }
       const int64_t half = span / 2;
       for (int k = 0; k < 4; ++k) {
-        stack.push_back({cell.i + (k & 1) * half, cell.j + (k >> 1) * half, cell.depth + 1});
+        stack.push_back({cell.i + (k & 1) * half, cell.j + (k >> 1) * half, cell.depth + 1,
+                         cand_begin, cand_end, inherited});
       }
     }
     result.leaves = leaves_;
@@ -443,6 +487,8 @@ class Refiner {
     bool ok = false;
     bool spline = false;
     Vec2 e;                          // phi increases strictly along e in the square
+    Vec2 cone_lo, cone_hi;           // unit: the extremes of the directions' arc
+    bool measured = false;           // `features` is complete
     std::vector<uint32_t> features;  // every feature that is nearest somewhere in it
   };
 
@@ -463,33 +509,118 @@ class Refiner {
   // An end farther than `reach` from the centre c is nobody's nearest point
   // in the square, and adds nothing.
   static bool AddCone(Vec2 p, const Vec2 corners[4], const Box& box, Vec2 c, double reach,
-                      std::vector<double>* angles) {
-    if (Distance(p, c) > reach) return true;
+                      std::vector<Vec2>* directions) {
+    if (SquaredNorm(p - c) > reach * reach) return true;
     if (box.Inflated(1e-12 * std::max(1.0, box.width())).Contains(p)) return false;
+    for (int k = 0; k < 4; ++k) directions->push_back(corners[k] - p);
+    return true;
+  }
+
+  // RayMeetsBox reports whether the ray from p along w meets `box` (slab
+  // test; the caller inflates the box for rounding).
+  static bool RayMeetsBox(Vec2 p, Vec2 w, const Box& box) {
+    double t0 = 0.0, t1 = std::numeric_limits<double>::infinity();
+    for (int axis = 0; axis < 2; ++axis) {
+      const double o = axis == 0 ? p.x : p.y, d = axis == 0 ? w.x : w.y;
+      const double a = axis == 0 ? box.min.x : box.min.y, b = axis == 0 ? box.max.x : box.max.y;
+      if (d == 0.0) {
+        if (o < a || o > b) return false;
+        continue;
+      }
+      const double u = (a - o) / d, v = (b - o) / d;
+      t0 = std::max(t0, std::min(u, v));
+      t1 = std::min(t1, std::max(u, v));
+    }
+    return t0 <= t1;
+  }
+
+  // AddEnd adds the directions an end of feature f (its start, or its end)
+  // can give to the square's points. With joint tangents (no splines), a
+  // point p whose nearest boundary point is the joint z satisfies
+  // (p - z)·t_out <= 0 and (p - z)·t_in >= 0 (else the distance decreases
+  // along one of the two features from z; design doc, "Joints"): the
+  // directions are those of the square met with that wedge W, whose cone
+  // is generated by the corner directions in W and the rays of W's two
+  // lines that meet the square. A convex corner of a fine polygon gives a
+  // wedge as narrow as its turn; a concave one gives nothing on the
+  // region's side. Otherwise every corner direction (AddCone).
+  // A joint is measured once per square (the two features that share it
+  // would add the same directions).
+  bool AddEnd(uint32_t f, bool start, const Vec2 corners[4], const Box& box, Vec2 c, double reach,
+              std::vector<Vec2>* directions) {
+    const Feature& feature = features_[f];
+    const Vec2 z = PointAt(feature, start ? 0.0 : 1.0);
+    if (joint_in_.empty()) return AddCone(z, corners, box, c, reach, directions);
+    const uint32_t joint = start ? f : b_.NextFeature(f);
+    if (joint_stamp_[joint] == classify_epoch_) return true;
+    joint_stamp_[joint] = classify_epoch_;
+    if (SquaredNorm(z - c) > reach * reach) return true;
+    const Box loose = box.Inflated(1e-12 * std::max(1.0, box.width()));
+    if (loose.Contains(z)) return false;
+    const Vec2 t_in = joint_in_[joint], t_out = joint_out_[joint];
+    // Generous by 1e-9 (relative) at W's lines: more directions is safe.
+    constexpr double kSlack = 1e-9;
     for (int k = 0; k < 4; ++k) {
-      const Vec2 d = corners[k] - p;
-      angles->push_back(std::atan2(d.y, d.x));
+      const Vec2 d = corners[k] - z;
+      const double n = std::abs(d.x) + std::abs(d.y);  // >= |d|: generous
+      if (Dot(d, t_out) <= kSlack * n && Dot(d, t_in) >= -kSlack * n) directions->push_back(d);
+    }
+    const Box wide = box.Inflated(1e-9 * std::max(1.0, box.width()));
+    for (const Vec2 w : {LeftNormal(t_out), LeftNormal(t_out) * -1.0}) {
+      if (Dot(w, t_in) >= -kSlack && RayMeetsBox(z, w, wide)) directions->push_back(w);
+    }
+    for (const Vec2 w : {LeftNormal(t_in), LeftNormal(t_in) * -1.0}) {
+      if (Dot(w, t_out) <= kSlack && RayMeetsBox(z, w, wide)) directions->push_back(w);
     }
     return true;
   }
 
+  // WithinReach: the feature has a point within `reach` of c (a line by
+  // squared distances, generous by 1e-12 relative; anything else by
+  // ClosestPoint).
+  static bool WithinReach(const Feature& f, Vec2 c, double reach) {
+    if (f.kind != FeatureKind::kLine) return ClosestPoint(f, c).distance <= reach;
+    const Vec2 d = f.b - f.a;
+    const double len2 = SquaredNorm(d);
+    const double t = len2 > 0.0 ? std::clamp(Dot(c - f.a, d) / len2, 0.0, 1.0) : 0.0;
+    return SquaredNorm(c - (f.a + d * t)) <= reach * reach * (1.0 + 1e-12);
+  }
+
+  // Direction returns the unit vector at angle a.
+  static Vec2 Direction(double a) { return {std::cos(a), std::sin(a)}; }
+
   // Classify decides whether the square [lo, hi] is a leaf (design doc,
   // "Leaves"): the candidate features (every feature that is nearest to some
   // point of it) and the cone of gradient directions they can give.
-  Leaf Classify(Vec2 lo, Vec2 hi, Vec2 c, double phi_c, double r, bool finest) {
+  // `inherited`: `from` is an ancestor's candidate list (a superset of
+  // this square's); otherwise the feature grid gives one.
+  Leaf Classify(Vec2 lo, Vec2 hi, Vec2 c, double phi_c, double r, bool finest, bool inherited,
+                std::span<const uint32_t> from) {
     Leaf leaf;
     if (!(phi_c - r > eps_)) return leaf;  // the square may leave the region
     // With an approximation, the reach covers the true features' nearest
     // points too (design doc, "Splines": 1.5 eps = 3 delta more).
     const double reach = phi_c + 2.0 * r + 1.5 * eps_ + tiny_;
-    grid_.Near(c, phi_c, reach, &near_);
-    measurements_ += near_.size();
-    for (uint32_t f : near_) {
-      if (ClosestPoint(features_[f], c).distance <= reach) leaf.features.push_back(f);
+    ++classify_epoch_;
+    if (!inherited) {
+      grid_.Near(c, phi_c, reach, &near_);
+      from = near_;
     }
+    measurements_ += from.size();
+    for (uint32_t f : from) {
+      if (WithinReach(features_[f], c, reach)) leaf.features.push_back(f);
+    }
+    leaf.measured = true;
     const Box box{lo, hi};
     const Vec2 corners[4] = {lo, {hi.x, lo.y}, hi, {lo.x, hi.y}};
-    std::vector<double> angles, old_only, new_only;
+    // Gradient directions (any length): `angles` always, `old_only` and
+    // `new_only` as below.
+    std::vector<Vec2>& angles = angles_;
+    std::vector<Vec2>& old_only = old_only_;
+    std::vector<Vec2>& new_only = new_only_;
+    angles.clear();
+    old_only.clear();
+    new_only.clear();
     for (uint32_t f : leaf.features) {
       const Feature& feature = features_[f];
       if (feature.kind == FeatureKind::kBezier) {
@@ -505,8 +636,8 @@ class Refiner {
           leaf.spline = true;
           return leaf;
         }
-        angles.push_back(chord.normal - chord.alpha);
-        angles.push_back(chord.normal + chord.alpha);
+        angles.push_back(Direction(chord.normal - chord.alpha));
+        angles.push_back(Direction(chord.normal + chord.alpha));
         if (chord.first && !AddCone(feature.a, corners, box, c, reach, &angles)) return leaf;
         if (chord.last && !AddCone(feature.b, corners, box, c, reach, &angles)) return leaf;
       }
@@ -529,11 +660,11 @@ class Refiner {
         }
         if (len2 > 0.0 && tmax > 0.0 && tmin < 1.0) {
           const Vec2 n = LeftNormal(dir);
-          if (left) angles.push_back(std::atan2(n.y, n.x));
-          if (right) angles.push_back(std::atan2(-n.y, -n.x));
+          if (left) angles.push_back(n);
+          if (right) angles.push_back(n * -1.0);
         }
-        if (tmin <= 0.0 && !AddCone(feature.a, corners, box, c, reach, &angles)) return leaf;
-        if (tmax >= 1.0 && !AddCone(feature.b, corners, box, c, reach, &angles)) return leaf;
+        if (tmin <= 0.0 && !AddEnd(f, true, corners, box, c, reach, &angles)) return leaf;
+        if (tmax >= 1.0 && !AddEnd(f, false, corners, box, c, reach, &angles)) return leaf;
         continue;
       }
       // An arc: radial directions where the angle is within its span, the
@@ -552,8 +683,8 @@ class Refiner {
         const int steps = 1 + static_cast<int>(std::abs(sweep) / (kPi / 8.0));
         for (int k = 0; k <= steps; ++k) {
           const double a = feature.start_angle + sweep * k / steps;
-          angles.push_back(a + kPi);
-          if (dmax > feature.radius) angles.push_back(a);
+          angles.push_back(Direction(a) * -1.0);
+          if (dmax > feature.radius) angles.push_back(Direction(a));
         }
         if (!AddCone(PointAt(feature, 0.0), corners, box, c, reach, &angles) ||
             !AddCone(PointAt(feature, 1.0), corners, box, c, reach, &angles)) {
@@ -593,8 +724,8 @@ class Refiner {
           const int steps = 1 + static_cast<int>((u1 - u0) / (kPi / 8.0));
           for (int k = 0; k <= steps && u1 >= u0; ++k) {
             const double a = feature.start_angle + sign * (u0 + (u1 - u0) * k / steps);
-            if (outside) angles.push_back(a);
-            if (inside) angles.push_back(a + kPi);
+            if (outside) angles.push_back(Direction(a));
+            if (inside) angles.push_back(Direction(a) * -1.0);
           }
           radial = false;
         } else {
@@ -606,8 +737,8 @@ class Refiner {
           SpanRadials(feature, z, corners, c, outside, inside, &new_only);
           for (const Vec2& q : corners) {
             const Vec2 d = q - z;
-            if (outside) old_only.push_back(std::atan2(d.y, d.x));
-            if (inside) old_only.push_back(std::atan2(-d.y, -d.x));
+            if (outside) old_only.push_back(d);
+            if (inside) old_only.push_back(d * -1.0);
           }
           radial = false;
         }
@@ -616,51 +747,68 @@ class Refiner {
         const bool outside = dmax > feature.radius, inside = dmin < feature.radius;
         for (const Vec2& q : corners) {
           const Vec2 d = q - z;
-          if (outside) angles.push_back(std::atan2(d.y, d.x));
-          if (inside) angles.push_back(std::atan2(-d.y, -d.x));
+          if (outside) angles.push_back(d);
+          if (inside) angles.push_back(d * -1.0);
         }
       }
-      if (ends && (!AddCone(PointAt(feature, 0.0), corners, box, c, reach, &angles) ||
-                   !AddCone(PointAt(feature, 1.0), corners, box, c, reach, &angles))) {
+      if (ends && (!AddEnd(f, true, corners, box, c, reach, &angles) ||
+                   !AddEnd(f, false, corners, box, c, reach, &angles))) {
         return leaf;
       }
     }
-    std::vector<double> cone = angles;
-    cone.insert(cone.end(), old_only.begin(), old_only.end());
-    if (std::optional<double> axis = ConeAxis(cone)) {
-      leaf.e = {std::cos(*axis), std::sin(*axis)};
+    std::optional<Cone> cone = ConeAxis(angles, old_only);
+    if (!cone && !old_only.empty()) cone = ConeAxis(angles, new_only);
+    if (cone) {
+      leaf.e = cone->axis;
+      leaf.cone_lo = cone->lo;
+      leaf.cone_hi = cone->hi;
       leaf.ok = true;
-    } else if (!old_only.empty()) {
-      angles.insert(angles.end(), new_only.begin(), new_only.end());
-      if (std::optional<double> tight = ConeAxis(angles)) {
-        leaf.e = {std::cos(*tight), std::sin(*tight)};
-        leaf.ok = true;
-      }
     }
     return leaf;
   }
 
-  // ConeAxis returns the axis of the smallest arc holding every direction
-  // of `angles` when that arc is narrower than pi - kConeMargin (an open
-  // half-plane with the margin to spare), else nothing.
-  static std::optional<double> ConeAxis(std::vector<double>& angles) {
-    if (angles.empty()) return std::nullopt;
-    // Into (-pi, pi] (atan2's values are kept as they are).
-    for (double& a : angles) a = std::remainder(a, 2.0 * kPi);
-    // The cone is the circle less its largest gap between directions; it
-    // must be narrower than pi (by a margin) for an open half-plane.
-    std::sort(angles.begin(), angles.end());
-    double gap = angles.front() + 2.0 * kPi - angles.back();
-    double start = angles.front();
-    for (size_t k = 1; k < angles.size(); ++k) {
-      if (angles[k] - angles[k - 1] > gap) {
-        gap = angles[k] - angles[k - 1];
-        start = angles[k];
+  // ConeAxis returns the unit axis of the smallest arc holding every
+  // direction of `first` and `second` when that arc is narrower than pi -
+  // kConeMargin (an open half-plane with the margin to spare), else nothing.
+  // An arc narrower than pi holds the first direction d0, so it is [min,
+  // max] of the directions' angles from d0 in (-pi, pi]: they are ordered by
+  // a pseudo-angle (monotone in the angle, no trigonometry), and the arc's
+  // width is measured once, between its two extreme directions.
+  struct Cone {
+    Vec2 axis;    // unit: the arc's bisector
+    Vec2 lo, hi;  // unit: its two extreme directions
+  };
+  static std::optional<Cone> ConeAxis(std::span<const Vec2> first, std::span<const Vec2> second) {
+    if (first.empty() && second.empty()) return std::nullopt;
+    const Vec2 d0 = first.empty() ? second.front() : first.front();
+    double pmin = 0.0, pmax = 0.0;
+    Vec2 vmin = d0, vmax = d0;
+    for (const std::span<const Vec2> part : {first, second}) {
+      for (const Vec2 d : part) {
+        const double x = Dot(d0, d), y = Cross(d0, d);
+        const double s = std::abs(x) + std::abs(y);
+        if (!(s > 0.0)) return std::nullopt;  // a zero or NaN direction
+        // 0 along d0, 1 at a quarter turn, 2 at a half turn; negative
+        // clockwise.
+        const double p = y >= 0.0 ? 1.0 - x / s : x / s - 1.0;
+        if (p < pmin) {
+          pmin = p;
+          vmin = d;
+        } else if (p > pmax) {
+          pmax = p;
+          vmax = d;
+        }
+        if (pmax - pmin >= 2.0) return std::nullopt;  // half a turn or more
       }
     }
-    const double width = 2.0 * kPi - gap;
-    if (!(width < kPi - kConeMargin)) return std::nullopt;
-    return start + 0.5 * width;
+    const double width = std::atan2(Cross(vmin, vmax), Dot(vmin, vmax));
+    if (!(width >= 0.0 && width < kPi - kConeMargin)) return std::nullopt;
+    Cone cone;
+    cone.lo = vmin / Norm(vmin);
+    cone.hi = vmax / Norm(vmax);
+    const Vec2 axis = cone.lo + cone.hi;
+    cone.axis = axis / Norm(axis);
+    return cone;
   }
 
   // SpanRadials adds the radials of an arc's span over the part of it in
@@ -671,7 +819,7 @@ class Refiner {
   // span's copies shifted by multiples of 2 pi. Outward radials when the
   // square reaches outside the circle, inward when inside.
   static void SpanRadials(const Feature& arc, Vec2 z, const Vec2 corners[4], Vec2 c, bool outside,
-                          bool inside, std::vector<double>* out) {
+                          bool inside, std::vector<Vec2>* out) {
     const Vec2 r = c - z;
     const double ref = std::atan2(r.y, r.x);
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
@@ -695,8 +843,8 @@ class Refiner {
       const int steps = 1 + static_cast<int>((u1 - u0) / (kPi / 8.0));
       for (int j = 0; j <= steps; ++j) {
         const double a = ref + u0 + (u1 - u0) * j / steps;
-        if (outside) out->push_back(a);
-        if (inside) out->push_back(a + kPi);
+        if (outside) out->push_back(Direction(a));
+        if (inside) out->push_back(Direction(a) * -1.0);
       }
     }
   }
@@ -751,86 +899,186 @@ class Refiner {
     out->push_back(axis == 1 ? p.x + t * (q.x - p.x) : p.y + t * (q.y - p.y));
   }
 
+  // EdgeKey names a leaf's edge in units of the finest level: the axis
+  // held fixed (1: y), its coordinate there and the range of the other.
+  struct EdgeKey {
+    int axis;
+    int64_t w, v0, v1;
+    friend bool operator==(const EdgeKey&, const EdgeKey&) = default;
+    template <typename H>
+    friend H AbslHashValue(H h, const EdgeKey& k) {
+      return H::combine(std::move(h), k.axis, k.w, k.v0, k.v1);
+    }
+  };
+  struct Edge {
+    int axis;
+    double w, v0, v1;
+    Vec2 inward;
+    EdgeKey key;
+  };
+
+  // CornerPhi is phi at a corner of the finest level's lattice (`key`:
+  // axis 2 and its indices), from candidates that hold a nearest feature of it
+  // (the same double from any such list), kept for the leaves that share
+  // the corner.
+  double CornerPhi(const EdgeKey& key, Vec2 x, std::span<const uint32_t> cand) {
+    auto [it, fresh] = corner_cache_.try_emplace(key, 0.0);
+    if (fresh) it->second = Phi(cand, x);
+    return it->second;
+  }
+
+  // EdgeLevel finds where the level crosses one edge of a leaf, as (v,
+  // whether phi >= L after it in increasing v), in increasing v: a
+  // geometric fact of the edge, the same from either leaf beside it (the
+  // cache in Crossings keeps it for the second). False when a crossing
+  // lies at a corner. The crossings lie on the candidates' offset lines
+  // and circles: every change of the side of L along the edge is at one of
+  // those breaks. Where every direction of the leaf's cone has a component
+  // of at least sin(kConeMargin/2) along the edge, one way (design doc,
+  // "Edges"), phi is strictly monotone on it: the corners' sides decide
+  // whether it has a crossing, and a bisection over the breaks finds it.
+  bool EdgeLevel(const Edge& edge, const Leaf& leaf, std::vector<std::pair<double, bool>>* out) {
+    const Vec2 along = edge.axis == 1 ? Vec2{1.0, 0.0} : Vec2{0.0, 1.0};
+    auto point = [&](double v) -> Vec2 {
+      return edge.axis == 1 ? Vec2{v, edge.w} : Vec2{edge.w, v};
+    };
+    const double grow = std::sin(0.5 * kConeMargin);
+    const double m0 = Dot(leaf.cone_lo, along), m1 = Dot(leaf.cone_hi, along);
+    const bool monotone = (m0 >= grow && m1 >= grow) || (m0 <= -grow && m1 <= -grow);
+    double phi0 = 0.0, phi1 = 0.0;
+    if (monotone) {
+      // A corner's key: its lattice indices (x, y).
+      const auto corner = [&](int64_t v) {
+        return edge.key.axis == 1 ? EdgeKey{2, v, edge.key.w, 0} : EdgeKey{2, edge.key.w, v, 0};
+      };
+      phi0 = CornerPhi(corner(edge.key.v0), point(edge.v0), leaf.features);
+      phi1 = CornerPhi(corner(edge.key.v1), point(edge.v1), leaf.features);
+      if (phi0 != level_ && phi1 != level_ && (phi0 >= level_) == (phi1 >= level_)) return true;
+    }
+    // The side of L at the edge's start and on each piece between breaks,
+    // from the candidates that can be nearest on the edge; a point within
+    // |phi(u) - L| of a point u already measured (less 8 tiny_ for
+    // rounding) is on u's side (phi is 1-Lipschitz), unmeasured.
+    edge_.assign(leaf.features.begin(), leaf.features.end());
+    const double v_mid = 0.5 * (edge.v0 + edge.v1);
+    const double phi_mid = PhiKeep(edge_, point(v_mid), 0.5 * (edge.v1 - edge.v0));
+    double v_last = v_mid, phi_last = phi_mid;
+    auto side = [&](double v) {
+      for (const auto& [u, phi_u] : {std::pair{v_last, phi_last}, std::pair{v_mid, phi_mid}}) {
+        if (std::abs(v - u) < std::abs(phi_u - level_) - 8.0 * tiny_) return phi_u >= level_;
+      }
+      v_last = v;
+      phi_last = Phi(edge_, point(v));
+      return phi_last >= level_;
+    };
+    std::vector<double>& breaks = breaks_;
+    breaks.clear();
+    // From the candidates left on the edge (PhiKeep above): only they can
+    // be nearest there.
+    for (uint32_t f : edge_) {
+      const Feature& feature = features_[f];
+      if (feature.kind == FeatureKind::kLine) {
+        const Vec2 d = feature.b - feature.a;
+        const double len = std::sqrt(SquaredNorm(d));
+        if (len > 0.0) {
+          const Vec2 n = LeftNormal(d) * (level_ / len);
+          SegmentBreak(feature.a + n, feature.b + n, edge.axis, edge.w, &breaks);
+          SegmentBreak(feature.a - n, feature.b - n, edge.axis, edge.w, &breaks);
+        }
+        CircleBreaks(feature.a, level_, edge.axis, edge.w, &breaks);
+        CircleBreaks(feature.b, level_, edge.axis, edge.w, &breaks);
+      } else {
+        CircleBreaks(feature.center, feature.radius + level_, edge.axis, edge.w, &breaks);
+        CircleBreaks(feature.center, std::abs(feature.radius - level_), edge.axis, edge.w, &breaks);
+        CircleBreaks(PointAt(feature, 0.0), level_, edge.axis, edge.w, &breaks);
+        CircleBreaks(PointAt(feature, 1.0), level_, edge.axis, edge.w, &breaks);
+      }
+    }
+    std::erase_if(breaks, [&](double v) { return !(v > edge.v0 && v < edge.v1); });
+    std::sort(breaks.begin(), breaks.end());
+    if (monotone && phi0 != level_ && phi1 != level_) {
+      // One crossing, at the start of the first piece (longer than tiny_)
+      // on phi1's side: pieces before it are on phi0's.
+      const bool after = phi1 >= level_;
+      std::vector<double>& starts = starts_;  // the testable pieces' starts and ends
+      std::vector<double>& ends = ends_;
+      starts.clear();
+      ends.clear();
+      double last = edge.v0;
+      for (size_t k = 0; k <= breaks.size(); ++k) {
+        const double next = k < breaks.size() ? breaks[k] : edge.v1;
+        if (next - last <= tiny_) continue;
+        starts.push_back(last);
+        ends.push_back(next);
+        last = next;
+      }
+      if (starts.empty()) return false;
+      size_t a = 0, b = starts.size() - 1;  // piece b is on `after`'s side (it ends at v1)
+      if (!(ends.back() == edge.v1)) return false;
+      while (a < b) {
+        const size_t m = (a + b) / 2;
+        if (side(0.5 * (starts[m] + ends[m])) == after) {
+          b = m;
+        } else {
+          a = m + 1;
+        }
+      }
+      if (a == 0) return false;  // the crossing at the corner v0 (or within tiny_ of it)
+      out->push_back({starts[a], after});
+      return true;
+    }
+    bool above = side(edge.v0);
+    double last = edge.v0;
+    for (size_t k = 0; k <= breaks.size(); ++k) {
+      const double next = k < breaks.size() ? breaks[k] : edge.v1;
+      if (next - last <= tiny_) {
+        // A piece too short to test: the sides on either end must agree.
+        continue;
+      }
+      const bool piece = side(0.5 * (last + next));
+      if (piece != above) {
+        if (last == edge.v0) return false;  // a crossing at a corner
+        out->push_back({last, piece});
+        above = piece;
+      }
+      last = next;
+    }
+    return side(edge.v1) == above;
+  }
+
   // Crossings finds the level's crossings with the leaf's four edges (they
   // lie on the candidates' offset lines and circles: every change of the
   // side of L along an edge is at one of those breaks), pairs them across
   // e, and records the pieces. False when two crossings are too close to
   // tell apart.
-  bool Crossings(Vec2 lo, Vec2 hi, const Leaf& leaf) {
+  bool Crossings(Vec2 lo, Vec2 hi, int64_t i, int64_t j, int64_t span, const Leaf& leaf) {
     // Edges counter-clockwise: bottom, right, top, left; each a fixed
-    // coordinate (axis 1: y, axis 0: x) and a range of the other.
-    struct Edge {
-      int axis;
-      double w, v0, v1;
-      Vec2 inward;
-    };
-    const Edge edges[4] = {{1, lo.y, lo.x, hi.x, {0.0, 1.0}},
-                           {0, hi.x, lo.y, hi.y, {-1.0, 0.0}},
-                           {1, hi.y, lo.x, hi.x, {0.0, -1.0}},
-                           {0, lo.x, lo.y, hi.y, {1.0, 0.0}}};
+    // coordinate (axis 1: y, axis 0: x) and a range of the other, in
+    // doubles and in units of the finest level (the cache's key: a
+    // neighbour's edge has the same).
+    const Edge edges[4] = {{1, lo.y, lo.x, hi.x, {0.0, 1.0}, {1, j, i, i + span}},
+                           {0, hi.x, lo.y, hi.y, {-1.0, 0.0}, {0, i + span, j, j + span}},
+                           {1, hi.y, lo.x, hi.x, {0.0, -1.0}, {1, j + span, i, i + span}},
+                           {0, lo.x, lo.y, hi.y, {1.0, 0.0}, {0, i, j, j + span}}};
     std::vector<EdgeCrossing> found;
-    std::vector<double> breaks;
     for (const Edge& edge : edges) {
-      breaks.clear();
-      for (uint32_t f : leaf.features) {
-        const Feature& feature = features_[f];
-        if (feature.kind == FeatureKind::kLine) {
-          const Vec2 d = feature.b - feature.a;
-          const double len = Norm(d);
-          if (len > 0.0) {
-            const Vec2 n = LeftNormal(d) * (level_ / len);
-            SegmentBreak(feature.a + n, feature.b + n, edge.axis, edge.w, &breaks);
-            SegmentBreak(feature.a - n, feature.b - n, edge.axis, edge.w, &breaks);
-          }
-          CircleBreaks(feature.a, level_, edge.axis, edge.w, &breaks);
-          CircleBreaks(feature.b, level_, edge.axis, edge.w, &breaks);
-        } else {
-          CircleBreaks(feature.center, feature.radius + level_, edge.axis, edge.w, &breaks);
-          CircleBreaks(feature.center, std::abs(feature.radius - level_), edge.axis, edge.w,
-                       &breaks);
-          CircleBreaks(PointAt(feature, 0.0), level_, edge.axis, edge.w, &breaks);
-          CircleBreaks(PointAt(feature, 1.0), level_, edge.axis, edge.w, &breaks);
+      const Vec2 along = edge.axis == 1 ? Vec2{1.0, 0.0} : Vec2{0.0, 1.0};
+      auto it = edge_cache_.find(edge.key);
+      if (it == edge_cache_.end()) {
+        const uint32_t begin = static_cast<uint32_t>(edge_pool_.size());
+        if (!EdgeLevel(edge, leaf, &edge_pool_)) {
+          edge_pool_.resize(begin);
+          return false;
         }
+        it = edge_cache_
+                 .emplace(edge.key, std::pair{begin, static_cast<uint32_t>(edge_pool_.size())})
+                 .first;
       }
-      std::erase_if(breaks, [&](double v) { return !(v > edge.v0 && v < edge.v1); });
-      std::sort(breaks.begin(), breaks.end());
-      auto point = [&](double v) -> Vec2 {
-        return edge.axis == 1 ? Vec2{v, edge.w} : Vec2{edge.w, v};
-      };
-      // The side of L at the edge's start and on each piece between breaks,
-      // from the candidates that can be nearest on the edge; a point within
-      // |phi(u) - L| of a point u already measured (less 8 tiny_ for
-      // rounding) is on u's side (phi is 1-Lipschitz), unmeasured.
-      edge_.assign(leaf.features.begin(), leaf.features.end());
-      const double v_mid = 0.5 * (edge.v0 + edge.v1);
-      const double phi_mid = PhiKeep(edge_, point(v_mid), 0.5 * (edge.v1 - edge.v0));
-      double v_last = v_mid, phi_last = phi_mid;
-      auto side = [&](double v) {
-        for (const auto& [u, phi_u] : {std::pair{v_last, phi_last}, std::pair{v_mid, phi_mid}}) {
-          if (std::abs(v - u) < std::abs(phi_u - level_) - 8.0 * tiny_) return phi_u >= level_;
-        }
-        v_last = v;
-        phi_last = Phi(edge_, point(v));
-        return phi_last >= level_;
-      };
-      bool above = side(edge.v0);
-      double last = edge.v0;
-      for (size_t k = 0; k <= breaks.size(); ++k) {
-        const double next = k < breaks.size() ? breaks[k] : edge.v1;
-        if (next - last <= tiny_) {
-          // A piece too short to test: the sides on either end must agree.
-          continue;
-        }
-        const bool piece = side(0.5 * (last + next));
-        if (piece != above) {
-          if (last == edge.v0) return false;  // a crossing at a corner
-          const Vec2 along = edge.axis == 1 ? Vec2{1.0, 0.0} : Vec2{0.0, 1.0};
-          found.push_back({point(last), edge.inward, piece ? along : along * -1.0});
-          above = piece;
-        }
-        last = next;
+      for (uint32_t k = it->second.first; k < it->second.second; ++k) {
+        const auto [v, above] = edge_pool_[k];
+        const Vec2 x = edge.axis == 1 ? Vec2{v, edge.w} : Vec2{edge.w, v};
+        found.push_back({x, edge.inward, above ? along : along * -1.0});
       }
-      if (side(edge.v1) != above) return false;
     }
     if (found.empty()) return true;
     if (found.size() % 2 != 0) return false;
@@ -1090,6 +1338,11 @@ class Refiner {
   RefineLimits limits_;
   FeatureGrid grid_;
   std::vector<uint32_t> near_;
+  std::vector<uint32_t> pool_;                      // Run: the ancestors' candidate lists (a stack)
+  std::vector<Vec2> angles_, old_only_, new_only_;  // Classify's directions
+  std::vector<Vec2> joint_in_, joint_out_;          // AddEnd's tangents, per joint
+  std::vector<uint64_t> joint_stamp_;               // AddEnd: the square that measured it last
+  uint64_t classify_epoch_ = 0;
   std::vector<uint32_t> edge_;  // Crossings: one edge's candidates
   std::vector<uint32_t> line_;  // OnLevel: the bracket's candidates
   std::vector<double> dist_;    // PhiKeep's distances
@@ -1105,6 +1358,11 @@ class Refiner {
   std::vector<Crossing> crossings_;
   std::vector<std::vector<Vec2>> axes_;  // per loop point: its leaf's axis e
   std::unordered_map<uint64_t, std::vector<int64_t>> bucket_;
+  // Crossings' edges, each its range of edge_pool_; CornerPhi's values.
+  absl::flat_hash_map<EdgeKey, std::pair<uint32_t, uint32_t>> edge_cache_;
+  std::vector<std::pair<double, bool>> edge_pool_;
+  absl::flat_hash_map<EdgeKey, double> corner_cache_;
+  std::vector<double> breaks_, starts_, ends_;  // EdgeLevel's scratch
 };
 
 }  // namespace

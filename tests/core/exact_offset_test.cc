@@ -112,7 +112,10 @@ void ExpectSegmentsChain(const Job& job, const std::function<double(Vec2)>& phi)
           // Lines and arcs are exact; polylines (spline offsets) only at
           // their vertices.
           if (!std::holds_alternative<Polyline>(s)) {
-            EXPECT_NEAR(phi(p), level.offset, kVertexTolerance);
+            EXPECT_NEAR(phi(p), level.offset, kVertexTolerance)
+                << "level " << level.offset << " segment " << k << " kind " << s.index()
+                << " from (" << StartPoint(s).x << ", " << StartPoint(s).y << ") to ("
+                << EndPoint(s).x << ", " << EndPoint(s).y << ")";
           }
         }
       }
@@ -423,6 +426,47 @@ TEST(ExactOffsetTest, NarrowNeckIsCertifiedFromExactDistances) {
   };
   for (const Contour& c : job.levels[1].contours) {
     for (Vec2 q : c.points) EXPECT_NEAR(phi(q), 9.5, 1e-9);
+  }
+}
+
+TEST(ExactOffsetTest, FinePolygonPiecesShorterThanTheGridAreChainedNotChorded) {
+  // A 64-gon island (circumradius 9): at offsets 3 and 7 its edges' offsets
+  // (0.88 long) and corner arcs (0.29 and 0.69) are shorter than h = 0.75,
+  // so consecutive grid vertices project onto elements several pieces apart
+  // along the island. The projection chains the pieces in between (no
+  // straight chords), every vertex on the exact offset.
+  Pocket p;
+  p.boundary = RectangleLoop(-50, -50, 50, 50);
+  std::vector<Vec2> gon;
+  for (int k = 0; k < 64; ++k) {
+    const double a = 2.0 * std::numbers::pi * k / 64;
+    gon.push_back(Vec2{std::cos(a), std::sin(a)} * 9.0);
+  }
+  Loop island;
+  for (int k = 0; k < 64; ++k) island.segments.push_back(Line{gon[k], gon[(k + 1) % 64]});
+  p.islands.push_back(island);
+  const auto phi = [&gon](Vec2 q) {
+    double d = std::min({q.x + 50, 50 - q.x, q.y + 50, 50 - q.y});
+    for (int k = 0; k < 64; ++k) {
+      d = std::min(d, ClosestPoint(Segment{Line{gon[k], gon[(k + 1) % 64]}}, q).distance);
+    }
+    return d;
+  };
+  for (const bool certify : {false, true}) {
+    const Job job = RunExact(p, 3, 4, 0.75, 1e-3, certify);
+    ASSERT_GE(job.levels.size(), 3u);
+    for (const std::string& w : job.summary.warnings) {
+      EXPECT_EQ(w.find("chord"), std::string::npos) << w;
+    }
+    for (const OffsetLevel& level : job.levels) {
+      EXPECT_FALSE(level.topology_unresolved) << level.offset << ": " << level.topology_note;
+      // The wall's offset and the island's, apart until they meet at 20.5.
+      if (level.offset < 20) {
+        EXPECT_EQ(level.contours.size(), 2u) << level.offset;
+      }
+    }
+    ExpectOnOffsets(job, phi, 1e-3, certify ? "64-gon, certified" : "64-gon, grid topology");
+    ExpectSegmentsChain(job, phi);
   }
 }
 

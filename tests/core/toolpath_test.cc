@@ -969,6 +969,31 @@ TEST(ToolpathCertifiedTest, RebuildPastItsBoundIsFlaggedSayingSo) {
   }
 }
 
+TEST(ToolpathCertifiedTest, RidgeLevelOfASmallJobGivesUpWithinAScaledBudget) {
+  // An annulus of radii 2 and 10, R = S = 1: the level at 4 is the ridge
+  // circle (phi's maximum, along all of it). Neither it nor the offset half
+  // a tolerance below (a strip 0.001 wide, 38 long) can be certified. The
+  // nudge's budget scales with what the certified levels took (at most 64
+  // times their most squares, at least 2^15), so the job gives up on that
+  // level, saying so, after about 2^15 squares instead of 2^19 (1.6 s).
+  Pocket p;
+  p.boundary = CircleLoop({0, 0}, 10);
+  p.islands.push_back(CircleLoop({0, 0}, 2));
+  const JobRun run = Generate(p, Options(Scheme::kExact, 1, 1, 0.25));
+  ASSERT_TRUE(run.status.ok()) << run.status;
+  ASSERT_EQ(run.levels.size(), 3u);
+  for (const OffsetLevel& level : run.levels) {
+    EXPECT_FALSE(level.topology_unresolved) << level.offset << ": " << level.topology_note;
+    EXPECT_EQ(level.contours.size(), 2u) << level.offset;
+  }
+  bool said = false;
+  for (const std::string& w : run.summary.warnings) {
+    said |= w.find("offset 4") != std::string::npos && w.find("not certified") != std::string::npos;
+  }
+  EXPECT_TRUE(said) << ::testing::PrintToString(run.summary.warnings);
+  EXPECT_LT(run.summary.certify_squares, uint64_t{1} << 17);
+}
+
 // StarWithIslands is a seeded random star polygon (radius 60 to 100) with
 // small polygonal and circular islands.
 Pocket StarWithIslands(uint32_t seed) {
