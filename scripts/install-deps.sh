@@ -32,6 +32,11 @@ PACKAGES=(
   # part library (GPL, read by the test only) holds DXF files another CAD
   # program wrote.
   python3-ezdxf python3-shapely librecad-data
+  # Python client package (client/python) and its frontend tests: pip builds
+  # it offline into a venv that sees Debian's python3-grpcio and python3-protobuf.
+  python3-protobuf python3-pip python3-venv
+  # FreeCAD integration test (headless freecadcmd; about 170 MB of packages).
+  freecad-python3
   # Output checks.
   libxml2-utils librsvg2-bin
   # Container image build and test (ccache: the image build's compile cache;
@@ -48,6 +53,7 @@ TEST_ONLY_PACKAGES=(
   libgtest-dev libgmock-dev googletest libbenchmark-dev libdime-dev
   libpolyclipping-dev python3 python3-numpy python3-scikit-fmm python3-skimage
   python3-matplotlib python3-grpcio python3-yaml python3-ezdxf python3-shapely librecad-data
+  python3-protobuf python3-pip python3-venv freecad-python3
   libxml2-utils librsvg2-bin
   podman buildah debootstrap iproute2
   procps time
