@@ -13,7 +13,6 @@
 #include <optional>
 #include <span>
 #include <string>
-#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -486,10 +485,12 @@ class Refiner {
   struct Leaf {
     bool ok = false;
     bool spline = false;
-    Vec2 e;                          // phi increases strictly along e in the square
-    Vec2 cone_lo, cone_hi;           // unit: the extremes of the directions' arc
-    bool measured = false;           // `features` is complete
-    std::vector<uint32_t> features;  // every feature that is nearest somewhere in it
+    Vec2 e;                 // phi increases strictly along e in the square
+    Vec2 cone_lo, cone_hi;  // unit: the extremes of the directions' arc
+    bool measured = false;  // `features` is complete
+    // every feature that is nearest somewhere in it (Classify's scratch:
+    // valid until the next Classify)
+    std::span<const uint32_t> features;
   };
 
   Vec2 At(int64_t i, int64_t j) const {
@@ -575,6 +576,18 @@ class Refiner {
     return true;
   }
 
+  // FeatureDistance is the distance from x to f: a line's from its squared
+  // distance (one square root, within an ulp or two of ClosestPoint's),
+  // anything else ClosestPoint's. Phi and PhiKeep measure with it alone, so
+  // the same feature and point give the same double wherever they are met.
+  static double FeatureDistance(const Feature& f, Vec2 x) {
+    if (f.kind != FeatureKind::kLine) return ClosestPoint(f, x).distance;
+    const Vec2 d = f.b - f.a;
+    const double len2 = SquaredNorm(d);
+    const double t = len2 > 0.0 ? std::clamp(Dot(x - f.a, d) / len2, 0.0, 1.0) : 0.0;
+    return std::sqrt(SquaredNorm(x - (f.a + d * t)));
+  }
+
   // WithinReach: the feature has a point within `reach` of c (a line by
   // squared distances, generous by 1e-12 relative; anything else by
   // ClosestPoint).
@@ -607,9 +620,11 @@ class Refiner {
       from = near_;
     }
     measurements_ += from.size();
+    leaf_features_.clear();
     for (uint32_t f : from) {
-      if (WithinReach(features_[f], c, reach)) leaf.features.push_back(f);
+      if (WithinReach(features_[f], c, reach)) leaf_features_.push_back(f);
     }
+    leaf.features = leaf_features_;
     leaf.measured = true;
     const Box box{lo, hi};
     const Vec2 corners[4] = {lo, {hi.x, lo.y}, hi, {lo.x, hi.y}};
@@ -854,7 +869,7 @@ class Refiner {
   double Phi(std::span<const uint32_t> cand, Vec2 x) {
     measurements_ += cand.size();
     double best = std::numeric_limits<double>::infinity();
-    for (uint32_t f : cand) best = std::min(best, ClosestPoint(features_[f], x).distance);
+    for (uint32_t f : cand) best = std::min(best, FeatureDistance(features_[f], x));
     return best;
   }
 
@@ -867,7 +882,7 @@ class Refiner {
     dist_.resize(cand.size());
     double best = std::numeric_limits<double>::infinity();
     for (size_t k = 0; k < cand.size(); ++k) {
-      dist_[k] = ClosestPoint(features_[cand[k]], x).distance;
+      dist_[k] = FeatureDistance(features_[cand[k]], x);
       best = std::min(best, dist_[k]);
     }
     const double keep = best + 2.0 * reach + 8.0 * tiny_;
@@ -1060,7 +1075,8 @@ class Refiner {
                            {0, hi.x, lo.y, hi.y, {-1.0, 0.0}, {0, i + span, j, j + span}},
                            {1, hi.y, lo.x, hi.x, {0.0, -1.0}, {1, j + span, i, i + span}},
                            {0, lo.x, lo.y, hi.y, {1.0, 0.0}, {0, i, j, j + span}}};
-    std::vector<EdgeCrossing> found;
+    std::vector<EdgeCrossing>& found = found_;
+    found.clear();
     for (const Edge& edge : edges) {
       const Vec2 along = edge.axis == 1 ? Vec2{1.0, 0.0} : Vec2{0.0, 1.0};
       auto it = edge_cache_.find(edge.key);
@@ -1202,14 +1218,17 @@ class Refiner {
       for (int64_t dx = -1; dx <= 1; ++dx) {
         auto it = bucket_.find(Key(qx + dx, qy + dy));
         if (it == bucket_.end()) continue;
-        for (int64_t id : it->second) {
+        for (int64_t id = it->second; id >= 0; id = bucket_next_[id]) {
           if (Distance(crossings_[id].point, p) <= match_) return id;
         }
       }
     }
     const int64_t id = static_cast<int64_t>(crossings_.size());
     crossings_.push_back(Crossing{p, -1, -1, {}, {}});
-    bucket_[Key(qx, qy)].push_back(id);
+    // The bucket's list: its head in bucket_, the rest through bucket_next_.
+    auto [it, fresh] = bucket_.try_emplace(Key(qx, qy), id);
+    bucket_next_.push_back(fresh ? -1 : it->second);
+    it->second = id;
     return id;
   }
 
@@ -1338,6 +1357,8 @@ class Refiner {
   RefineLimits limits_;
   FeatureGrid grid_;
   std::vector<uint32_t> near_;
+  std::vector<uint32_t> leaf_features_;             // Classify: the square's candidates
+  std::vector<EdgeCrossing> found_;                 // Crossings: the leaf's, before pairing
   std::vector<uint32_t> pool_;                      // Run: the ancestors' candidate lists (a stack)
   std::vector<Vec2> angles_, old_only_, new_only_;  // Classify's directions
   std::vector<Vec2> joint_in_, joint_out_;          // AddEnd's tangents, per joint
@@ -1356,8 +1377,9 @@ class Refiner {
   uint64_t measurements_ = 0;
   uint32_t leaves_ = 0;
   std::vector<Crossing> crossings_;
-  std::vector<std::vector<Vec2>> axes_;  // per loop point: its leaf's axis e
-  std::unordered_map<uint64_t, std::vector<int64_t>> bucket_;
+  std::vector<std::vector<Vec2>> axes_;            // per loop point: its leaf's axis e
+  absl::flat_hash_map<uint64_t, int64_t> bucket_;  // Intern: a bucket's newest crossing
+  std::vector<int64_t> bucket_next_;               // per crossing: the bucket's next, or -1
   // Crossings' edges, each its range of edge_pool_; CornerPhi's values.
   absl::flat_hash_map<EdgeKey, std::pair<uint32_t, uint32_t>> edge_cache_;
   std::vector<std::pair<double, bool>> edge_pool_;
