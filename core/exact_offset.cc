@@ -205,9 +205,17 @@ class Projection {
     };
     auto on_level = [&](Vec2 x) { return !b_.NearestWithin(x, level_ - eps_); };
     const double budget = 2.0 * (Distance(a.point, b.point) + h_);
-    constexpr int kMaxSteps = 12;  // elements: six edges and their corners
+    // At most 64 elements (32 edges and their corners), and only the ways
+    // round the loop that are that short (a feature and its corner are two).
+    constexpr int kMaxSteps = 64;
+    const auto [begin, end] = b_.LoopFeatures(b_.loop_of(ea.feature));
+    const uint32_t n = end - begin;
+    const uint32_t ahead = (eb.feature + n - ea.feature) % n;  // features from ea to eb, forward
     std::vector<LoopPoint> chain;
-    for (const bool forward : {true, false}) {
+    const bool forward_first = ahead <= n - ahead;
+    for (const bool forward : {forward_first, !forward_first}) {
+      const uint32_t apart = forward ? ahead : (n - ahead) % n;
+      if (2 * static_cast<uint64_t>(apart) > kMaxSteps) continue;
       chain.clear();
       Element e = ea;
       Vec2 last = a.point;
