@@ -79,6 +79,36 @@ OffsetProjector::OffsetProjector(const Boundary& boundary, double h, double tole
     // A joint is a corner when the tangents differ by more than ~1e-9 rad.
     corner_at_start_[f] = std::abs(Cross(in, out)) > 1e-9 || Dot(in, out) < 0.0;
   }
+  // An island of lines and arcs that turns one way only, by one full turn,
+  // with the region outside it: convex.
+  convex_island_.assign(boundary.loop_count(), 0);
+  for (LoopId l = 1; l < boundary.loop_count(); ++l) {
+    const auto [begin, end] = boundary.LoopFeatures(l);
+    double turn = 0.0;
+    int sign = 0;
+    bool ok = end > begin;
+    for (uint32_t f = begin; f < end && ok; ++f) {
+      const Feature& feature = features[f];
+      if (feature.kind == FeatureKind::kBezier) {
+        ok = false;
+        break;
+      }
+      const Vec2 in = TangentAt(features[boundary.PreviousFeature(f)], 1.0);
+      const Vec2 out = TangentAt(feature, 0.0);
+      const double joint = std::atan2(Cross(in, out), Dot(in, out));
+      const double sweep = feature.kind == FeatureKind::kArc ? feature.sweep_angle : 0.0;
+      for (const double a : {joint, sweep}) {
+        if (std::abs(a) <= 1e-12) continue;
+        const int s = a > 0.0 ? 1 : -1;
+        if (sign != 0 && s != sign) ok = false;
+        sign = s;
+        turn += a;
+      }
+    }
+    ok = ok && sign != 0 && std::abs(turn - sign * 2.0 * std::numbers::pi) < 1e-6 &&
+         boundary.region_on_left(l) == (sign < 0);
+    convex_island_[l] = ok ? 1 : 0;
+  }
 }
 
 namespace {
@@ -92,11 +122,13 @@ float ParamAt(NodeView<float> node_params, uint32_t node) {
 // Projection is the state of one Project() call.
 class Projection {
  public:
-  Projection(const Boundary& boundary, const std::vector<uint8_t>& corner_at_start, double level,
-             double h, double tolerance, double scale)
+  Projection(const Boundary& boundary, const std::vector<uint8_t>& corner_at_start,
+             const std::vector<uint8_t>& convex_island, double level, double h, double tolerance,
+             double scale)
       : b_(boundary),
         features_(boundary.features()),
         corner_at_start_(corner_at_start),
+        convex_island_(convex_island),
         level_(level),
         h_(h),
         tolerance_(tolerance),
@@ -121,7 +153,16 @@ class Projection {
     for (int attempt = 0; attempt < 4; ++attempt) {
       const std::optional<LoopPoint> q = OntoOffset(p, f, foot);
       if (!q) return std::nullopt;
-      const std::optional<BoundaryPoint> nearer = b_.NearestWithin(q->point, level_ - eps_);
+      // A foot inside a line or an arc of a convex island: q lies on that
+      // point's normal, outside the island, whose nearest point to q is
+      // then the foot (the normal cone of a convex set at a smooth point is
+      // that ray), so only the other loops can be nearer.
+      const LoopId loop = b_.loop_of(f);
+      const bool own_is_nearest = convex_island_[loop] && foot.parameter > 0.0 &&
+                                  foot.parameter < 1.0 && features_[f].kind != FeatureKind::kBezier;
+      const std::optional<BoundaryPoint> nearer =
+          own_is_nearest ? b_.NearestWithin(q->point, level_ - eps_, loop)
+                         : b_.NearestWithin(q->point, level_ - eps_);
       if (!nearer) return q;
       // A nearer feature: try its offset instead.
       f = nearer->feature;
@@ -203,7 +244,14 @@ class Projection {
     auto offset_at = [&](uint32_t f, double t) {
       return PointAt(features_[f], t) + LeftNormal(TangentAt(features_[f], t)) * (side * level_);
     };
-    auto on_level = [&](Vec2 x) { return !b_.NearestWithin(x, level_ - eps_); };
+    // On a convex island every break and midpoint below lies on a normal
+    // of the island at its own point (a corner's between the normals of
+    // its two sides): only the other loops can be nearer.
+    const LoopId loop = b_.loop_of(ea.feature);
+    auto on_level = [&](Vec2 x) {
+      return convex_island_[loop] ? !b_.NearestWithin(x, level_ - eps_, loop)
+                                  : !b_.NearestWithin(x, level_ - eps_);
+    };
     const double budget = 2.0 * (Distance(a.point, b.point) + h_);
     // At most 64 elements (32 edges and their corners), and only the ways
     // round the loop that are that short (a feature and its corner are two).
@@ -905,6 +953,7 @@ class Projection {
   const Boundary& b_;
   std::span<const Feature> features_;
   const std::vector<uint8_t>& corner_at_start_;
+  const std::vector<uint8_t>& convex_island_;
   double level_;
   double h_;
   double tolerance_;
@@ -918,7 +967,7 @@ Contour OffsetProjector::Project(const ContourLoop& loop, double level,
                                  ProjectionStats* stats) {
   ProjectionStats local;
   if (!stats) stats = &local;
-  Projection proj(boundary_, corner_at_start_, level, h_, tolerance_, scale_);
+  Projection proj(boundary_, corner_at_start_, convex_island_, level, h_, tolerance_, scale_);
 
   // 1. Project every grid vertex.
   std::pmr::vector<LoopPoint>& pts = scratch_->pts;

@@ -104,6 +104,7 @@ class OffsetProjector {
   double tolerance_;
   double scale_;                          // the pocket's size, for relative tolerances
   std::vector<uint8_t> corner_at_start_;  // per feature: its start joint is a corner
+  std::vector<uint8_t> convex_island_;    // per loop: a convex island (region outside)
   std::unique_ptr<Scratch> scratch_;
 };
 

@@ -777,6 +777,10 @@ BoundaryPoint Boundary::Nearest(Vec2 q) const {
 }
 
 std::optional<BoundaryPoint> Boundary::NearestWithin(Vec2 q, double limit) const {
+  return NearestWithin(q, limit, static_cast<LoopId>(loop_count()));
+}
+
+std::optional<BoundaryPoint> Boundary::NearestWithin(Vec2 q, double limit, LoopId skip) const {
   if (!IsFinite(q)) {
     BoundaryPoint nan;
     nan.point = q;
@@ -811,6 +815,7 @@ std::optional<BoundaryPoint> Boundary::NearestWithin(Vec2 q, double limit) const
       for (uint32_t k = node.begin; k < node.end; ++k) {
         const IndexItem& item = index_items_[k];
         if (!(SquaredDistanceToBox(q, item.box) < best_sq)) continue;
+        if (feature_loop_[item.feature] == skip) continue;
         bool seen = false;
         for (int c = 0; c < cache_size && !seen; ++c) seen = cache[c] == item.feature;
         if (seen) continue;

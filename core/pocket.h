@@ -166,6 +166,12 @@ class Boundary {
   // so it measures only the features within `limit` of q.
   std::optional<BoundaryPoint> NearestWithin(Vec2 q, double limit) const;
 
+  // NearestWithin(q, limit, skip) is the same over every loop but `skip`
+  // (the caller knows none of its features is nearer: a convex island seen
+  // along a normal of its own). The index is walked the same way; the
+  // skipped loop's features are not measured.
+  std::optional<BoundaryPoint> NearestWithin(Vec2 q, double limit, LoopId skip) const;
+
   // Side returns +1 when q is on the region's side of the boundary near `at`
   // (the closest boundary point to q) and -1 otherwise. At a joint between two
   // features it uses the sum of the two unit normals (the pseudo-normal), which

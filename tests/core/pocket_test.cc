@@ -665,6 +665,39 @@ TEST(BoundaryTest, NearestWithinIsNearestWhenItIsNearerThanTheLimit) {
   EXPECT_TRUE(std::isnan(b.Nearest({std::numeric_limits<double>::infinity(), 1.0}).distance));
 }
 
+TEST(BoundaryTest, NearestWithinSkippingALoopIsTheNearestOfTheOthers) {
+  // The same query over every loop but one: brute force over the other
+  // loops' features gives the answer (or nothing within the limit).
+  const Pocket p = MixedPocket(21, 60);
+  ASSERT_TRUE(CheckPocket(p, kTol).empty());
+  const Boundary b = Boundary::Build(p, kTol);
+  ASSERT_GE(b.loop_count(), 2u);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> ux(-10, 50), uy(-15, 60), scale(0.5, 3.0);
+  int found = 0, none = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const Vec2 q{ux(rng), uy(rng)};
+    const LoopId skip = static_cast<LoopId>(i % b.loop_count());
+    double want = std::numeric_limits<double>::infinity();
+    for (uint32_t f = 0; f < b.features().size(); ++f) {
+      if (b.loop_of(f) != skip) want = std::min(want, ClosestPoint(b.features()[f], q).distance);
+    }
+    const double limit = want * scale(rng);
+    if (std::abs(limit - want) < 1e-6 * (1 + want)) continue;
+    const std::optional<BoundaryPoint> got = b.NearestWithin(q, limit, skip);
+    ASSERT_EQ(got.has_value(), want < limit) << q.x << "," << q.y << " skip " << skip;
+    if (!got) {
+      ++none;
+      continue;
+    }
+    ++found;
+    EXPECT_NE(b.loop_of(got->feature), skip);
+    EXPECT_NEAR(got->distance, want, 1e-9 * (1 + want));
+  }
+  EXPECT_GT(found, 1000);  // both answers were exercised
+  EXPECT_GT(none, 200);
+}
+
 TEST(BoundaryTest, NearestAgreesWithBruteForceWithMixedScales) {
   // One huge square around many tiny squares: index pieces of very different
   // sizes, queries near the tiny ones and far from everything.
