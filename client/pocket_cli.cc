@@ -420,6 +420,45 @@ std::vector<Flag> Flags() {
       [](absl::string_view v, PocketInvocation* p) {
         return ParseDouble("retry-time", v, 0.0, 1e6, &p->retry_seconds);
       });
+  add("tls-ca", "FILE", kGen | kInfo | kHealth, "connection",
+      "with --server: connect with TLS, trusting the CA certificates in this PEM file. Default: "
+      "plaintext",
+      [](absl::string_view v, PocketInvocation* p) {
+        if (v.empty()) return Bad("tls-ca", v, "a PEM file");
+        p->security.tls_ca = std::string(v);
+        return absl::OkStatus();
+      });
+  add("tls-cert", "FILE", kGen | kInfo | kHealth, "connection",
+      "with --server: this client's PEM certificate, for a server that requires one (mutual "
+      "TLS; with --tls-key, implies TLS)",
+      [](absl::string_view v, PocketInvocation* p) {
+        if (v.empty()) return Bad("tls-cert", v, "a PEM file");
+        p->security.tls_cert = std::string(v);
+        return absl::OkStatus();
+      });
+  add("tls-key", "FILE", kGen | kInfo | kHealth, "connection",
+      "with --server: the PEM private key of --tls-cert",
+      [](absl::string_view v, PocketInvocation* p) {
+        if (v.empty()) return Bad("tls-key", v, "a PEM file");
+        p->security.tls_key = std::string(v);
+        return absl::OkStatus();
+      });
+  add("tls-server-name", "NAME", kGen | kInfo | kHealth, "connection",
+      "with --server: the name the server's certificate must carry, when it is not the host "
+      "of --server (implies TLS)",
+      [](absl::string_view v, PocketInvocation* p) {
+        if (v.empty()) return Bad("tls-server-name", v, "a host name");
+        p->tls_server_name = std::string(v);
+        return absl::OkStatus();
+      });
+  add("token-file", "FILE", kGen | kInfo | kHealth, "connection",
+      "with --server: send the token in FILE (its first line) as `authorization: Bearer "
+      "<token>`. Default: the environment variable POCKETING_TOKEN, if set",
+      [](absl::string_view v, PocketInvocation* p) {
+        if (v.empty()) return Bad("token-file", v, "a file");
+        p->security.token_file = std::string(v);
+        return absl::OkStatus();
+      });
   add("max-grid-nodes", "N", kGen, "connection",
       absl::StrFormat("embedded mode: the largest grid a job may use (pocketd's "
                       "--max-grid-nodes; the same default, %d, so grid 0 chooses the same grid)",
@@ -484,13 +523,28 @@ std::chrono::milliseconds Millis(double seconds) {
   return std::chrono::milliseconds(static_cast<int64_t>(std::llround(seconds * 1000.0)));
 }
 
-ClientOptions ClientOptionsFor(const PocketInvocation& p) {
+// ClientOptionsFor fills *options from the flags; an error names the TLS or
+// token flag whose file cannot be used.
+ClientStatus ClientOptionsFor(const PocketInvocation& p, ClientOptions* options) {
+  options->generate_deadline = Millis(p.deadline_seconds);
+  options->unary_deadline = Millis(p.timeout_seconds);
+  options->retry.max_attempts = 1 + p.retries;
+  options->retry.max_total = Millis(p.retry_seconds);
+  options->tls_server_name = p.tls_server_name;
+  SecurityFiles files = p.security;
+  files.tls = files.tls || !p.tls_server_name.empty();
+  return LoadSecurityFiles(files, options);
+}
+
+// ConnectFor connects to p.server, or writes why not to `err` and returns
+// null.
+std::unique_ptr<PocketingClient> ConnectFor(const PocketInvocation& p, std::ostream& err) {
   ClientOptions options;
-  options.generate_deadline = Millis(p.deadline_seconds);
-  options.unary_deadline = Millis(p.timeout_seconds);
-  options.retry.max_attempts = 1 + p.retries;
-  options.retry.max_total = Millis(p.retry_seconds);
-  return options;
+  if (ClientStatus s = ClientOptionsFor(p, &options); !s.ok()) {
+    err << "pocket: " << s.message << "\n";
+    return nullptr;
+  }
+  return PocketingClient::Connect(p.server, options);
 }
 
 // The input's kind, from its extension.
@@ -695,7 +749,8 @@ int RunJobs(const PocketInvocation& p, LoadedInput input, std::ostream& out, std
     if (p.max_grid_nodes > 0) limits.max_grid_nodes = p.max_grid_nodes;
     runner = std::make_unique<EmbeddedRunner>(limits);
   } else {
-    runner = PocketingClient::Connect(p.server, ClientOptionsFor(p));
+    runner = ConnectFor(p, err);
+    if (runner == nullptr) return kPocketExitUsage;
   }
 
   // Every job runs even when an earlier one failed: the pockets of a drawing
@@ -868,7 +923,8 @@ int RunGenerate(const PocketInvocation& p, std::ostream& out, std::ostream& err,
 }
 
 int RunInfo(const PocketInvocation& p, std::ostream& out, std::ostream& err) {
-  std::unique_ptr<PocketingClient> client = PocketingClient::Connect(p.server, ClientOptionsFor(p));
+  std::unique_ptr<PocketingClient> client = ConnectFor(p, err);
+  if (client == nullptr) return kPocketExitUsage;
   v1::GetServerInfoResponse info;
   const ClientStatus status = client->GetServerInfo(&info);
   if (!status.ok()) {
@@ -911,7 +967,8 @@ int RunInfo(const PocketInvocation& p, std::ostream& out, std::ostream& err) {
 }
 
 int RunHealth(const PocketInvocation& p, std::ostream& out, std::ostream& err) {
-  std::unique_ptr<PocketingClient> client = PocketingClient::Connect(p.server, ClientOptionsFor(p));
+  std::unique_ptr<PocketingClient> client = ConnectFor(p, err);
+  if (client == nullptr) return kPocketExitUsage;
   grpc::health::v1::HealthCheckResponse::ServingStatus serving =
       grpc::health::v1::HealthCheckResponse::UNKNOWN;
   const ClientStatus status =

@@ -53,6 +53,7 @@
 #include "client/client_status.h"
 #include "client/drawing.h"
 #include "client/gcode_output.h"
+#include "client/pocketing_client.h"
 #include "pocketing/v1/pocketing.pb.h"
 
 namespace pocketing::client {
@@ -109,6 +110,11 @@ struct PocketInvocation {
   double deadline_seconds = 600.0;  // whole stream; 0: none
   int retries = 4;                  // retries after the first attempt
   double retry_seconds = 20.0;      // no retry starts later than this
+  // with --server (generate, info, health): TLS and token files
+  // (--tls-ca, --tls-cert, --tls-key, --token-file; POCKETING_TOKEN) and the
+  // name the server's certificate must carry (--tls-server-name).
+  SecurityFiles security;
+  std::string tls_server_name;
 
   // generate without --server: the embedded runner's grid limit (pocketd's
   // default, so that both give the same grid for grid 0).

@@ -4,9 +4,18 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
 #include <random>
+#include <sstream>
 #include <thread>
 #include <utility>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
+#include "absl/strings/string_view.h"
 
 namespace pocketing::client {
 namespace {
@@ -53,12 +62,150 @@ grpc::ChannelArguments PocketingChannelArguments(const RetryPolicy& policy) {
   return args;
 }
 
+namespace {
+
+// ReadFile reads a whole file; false when it cannot.
+bool ReadFile(const std::string& path, std::string* out) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) return false;
+  *out = text.str();
+  return true;
+}
+
+ClientStatus FileError(const char* flag, const std::string& path, const std::string& what) {
+  return MakeClientStatus(grpc::StatusCode::INVALID_ARGUMENT,
+                          absl::StrCat("--", flag, "=", path, ": ", what));
+}
+
+// ReadPem reads a PEM file given by --`flag` and checks that it holds a
+// block of `kind`.
+ClientStatus ReadPem(const char* flag, const std::string& path, const char* kind,
+                     std::string* out) {
+  if (!ReadFile(path, out)) return FileError(flag, path, "cannot read");
+  const size_t begin = out->find("-----BEGIN ");
+  const size_t end = begin == std::string::npos ? begin : out->find("-----", begin + 11);
+  if (begin == std::string::npos || end == std::string::npos ||
+      out->substr(begin, end - begin).find(kind) == std::string::npos) {
+    return FileError(flag, path, absl::StrCat("not a PEM file with a ", kind, " block"));
+  }
+  return ClientStatus();
+}
+
+// CleanToken returns the first non-empty line of `text`, trimmed.
+std::string CleanToken(absl::string_view text) {
+  for (absl::string_view line : absl::StrSplit(text, '\n')) {
+    line = absl::StripAsciiWhitespace(line);
+    if (!line.empty()) return std::string(line);
+  }
+  return std::string();
+}
+
+bool Contains(const std::string& haystack, absl::string_view needle) {
+  return absl::StrContains(absl::AsciiStrToLower(haystack), needle);
+}
+
+}  // namespace
+
+ClientStatus LoadSecurityFiles(const SecurityFiles& files, ClientOptions* options) {
+  if (files.tls_cert.empty() != files.tls_key.empty()) {
+    return MakeClientStatus(grpc::StatusCode::INVALID_ARGUMENT,
+                            "--tls-cert and --tls-key go together: give both or neither");
+  }
+  options->tls = files.tls || !files.tls_ca.empty() || !files.tls_cert.empty();
+  if (!files.tls_ca.empty()) {
+    ClientStatus s = ReadPem("tls-ca", files.tls_ca, "CERTIFICATE", &options->tls_root_pem);
+    if (!s.ok()) return s;
+  }
+  if (!files.tls_cert.empty()) {
+    ClientStatus s = ReadPem("tls-cert", files.tls_cert, "CERTIFICATE", &options->tls_cert_pem);
+    if (!s.ok()) return s;
+    s = ReadPem("tls-key", files.tls_key, "PRIVATE KEY", &options->tls_key_pem);
+    if (!s.ok()) return s;
+  }
+  if (!files.token_file.empty()) {
+    std::string text;
+    if (!ReadFile(files.token_file, &text)) {
+      return FileError("token-file", files.token_file, "cannot read");
+    }
+    options->token = CleanToken(text);
+    if (options->token.empty()) return FileError("token-file", files.token_file, "holds no token");
+  } else if (const char* env = std::getenv("POCKETING_TOKEN"); env != nullptr && *env != '\0') {
+    options->token = CleanToken(env);
+  }
+  for (char c : options->token) {
+    if (static_cast<unsigned char>(c) < 0x21 || static_cast<unsigned char>(c) > 0x7e) {
+      return MakeClientStatus(grpc::StatusCode::INVALID_ARGUMENT,
+                              files.token_file.empty()
+                                  ? "POCKETING_TOKEN: the token must be printable ASCII"
+                                  : absl::StrCat("--token-file=", files.token_file,
+                                                 ": the token must be printable ASCII"));
+    }
+  }
+  return ClientStatus();
+}
+
+ClientStatus ExplainSecurityFailure(ClientStatus status, const ClientOptions& options) {
+  if (status.code == grpc::StatusCode::UNAUTHENTICATED) {
+    status.message = absl::StrCat(
+        "token refused by the server (",
+        options.token.empty() ? "no token was sent: give --token-file or set POCKETING_TOKEN"
+                              : "check --token-file or POCKETING_TOKEN",
+        "): ", status.message);
+    return status;
+  }
+  if (status.code != grpc::StatusCode::UNAVAILABLE) return status;
+  const std::string& m = status.message;
+  if (options.tls) {
+    if (Contains(m, "certificate_verify_failed") || Contains(m, "certificate verify failed")) {
+      status.message = absl::StrCat(
+          "TLS failed: the server's certificate is not trusted by --tls-ca or does not carry "
+          "the server's name",
+          options.tls_server_name.empty() ? "" : absl::StrCat(" (", options.tls_server_name, ")"),
+          ": ", m);
+    } else if (Contains(m, "certificate") || Contains(m, "alert") || Contains(m, "handshake") ||
+               Contains(m, "ssl") || Contains(m, "tls") || Contains(m, "socket closed") ||
+               Contains(m, "connection reset") || Contains(m, "end of tcp stream")) {
+      status.message = absl::StrCat(
+          options.tls_cert_pem.empty()
+              ? "TLS failed (the server may require a client certificate: give --tls-cert and "
+                "--tls-key; or it does not serve TLS)"
+              : "TLS failed (the server may have refused the client certificate --tls-cert: "
+                "not signed by its client CA, or expired; or it does not serve TLS)",
+          ": ", m);
+    }
+  } else if (Contains(m, "socket closed") || Contains(m, "connection reset") ||
+             Contains(m, "end of tcp stream") || Contains(m, "handshake")) {
+    status.message =
+        absl::StrCat("the connection was closed (if the server serves TLS, give --tls-ca): ", m);
+  }
+  return status;
+}
+
 std::unique_ptr<PocketingClient> PocketingClient::Connect(const std::string& target,
                                                           const ClientOptions& options) {
-  return std::make_unique<PocketingClient>(
-      grpc::CreateCustomChannel(target, grpc::InsecureChannelCredentials(),
-                                PocketingChannelArguments(options.retry)),
-      options);
+  grpc::ChannelArguments args = PocketingChannelArguments(options.retry);
+  std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
+  if (options.tls) {
+    grpc::SslCredentialsOptions ssl;
+    ssl.pem_root_certs = options.tls_root_pem;
+    ssl.pem_cert_chain = options.tls_cert_pem;
+    ssl.pem_private_key = options.tls_key_pem;
+    credentials = grpc::SslCredentials(ssl);
+    if (!options.tls_server_name.empty()) {
+      args.SetSslTargetNameOverride(options.tls_server_name);
+    }
+  }
+  return std::make_unique<PocketingClient>(grpc::CreateCustomChannel(target, credentials, args),
+                                           options);
+}
+
+void PocketingClient::Prepare(grpc::ClientContext* context) const {
+  if (!options_.token.empty()) {
+    context->AddMetadata("authorization", absl::StrCat("Bearer ", options_.token));
+  }
 }
 
 PocketingClient::PocketingClient(std::shared_ptr<grpc::Channel> channel,
@@ -91,6 +238,7 @@ ClientStatus PocketingClient::Generate(const v1::GenerateToolpathRequest& reques
                                        const EventCallback& on_event) {
   return Retrying([&](bool* may_retry) {
     grpc::ClientContext context;
+    Prepare(&context);
     if (options_.generate_deadline.count() > 0) {
       context.set_deadline(DeadlineAfter(options_.generate_deadline));
     }
@@ -113,15 +261,17 @@ ClientStatus PocketingClient::Generate(const v1::GenerateToolpathRequest& reques
       reader->Finish();
       return MakeClientStatus(grpc::StatusCode::CANCELLED, "stopped by the caller");
     }
-    return DecodeStatus(reader->Finish());
+    return ExplainSecurityFailure(DecodeStatus(reader->Finish()), options_);
   });
 }
 
 ClientStatus PocketingClient::GetServerInfo(v1::GetServerInfoResponse* info) {
   return Retrying([&](bool*) {
     grpc::ClientContext context;
+    Prepare(&context);
     context.set_deadline(DeadlineAfter(options_.unary_deadline));
-    return DecodeStatus(stub_->GetServerInfo(&context, v1::GetServerInfoRequest(), info));
+    return ExplainSecurityFailure(
+        DecodeStatus(stub_->GetServerInfo(&context, v1::GetServerInfoRequest(), info)), options_);
   });
 }
 
@@ -135,7 +285,9 @@ ClientStatus PocketingClient::CheckHealth(
   grpc::health::v1::HealthCheckRequest request;
   request.set_service(service);
   grpc::health::v1::HealthCheckResponse response;
-  ClientStatus status = DecodeStatus(health_->Check(&context, request, &response));
+  Prepare(&context);
+  ClientStatus status =
+      ExplainSecurityFailure(DecodeStatus(health_->Check(&context, request, &response)), options_);
   *serving_status =
       status.ok() ? response.status() : grpc::health::v1::HealthCheckResponse::UNKNOWN;
   return status;

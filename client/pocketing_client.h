@@ -17,6 +17,11 @@
 //    retried (the same request is refused again).
 //  - Errors: ClientStatus (client_status.h) with the code, the message and
 //    every google.rpc.BadRequest field violation.
+//  - Security: TLS (ClientOptions::tls, a root PEM, a client certificate for
+//    mutual TLS) and a bearer token on every call; LoadSecurityFiles reads
+//    what `pocket --tls-ca/--tls-cert/--tls-key/--token-file` name, and a
+//    failed call's message says which of TLS, certificate or token it was
+//    (ExplainSecurityFailure). UNAUTHENTICATED is not retried.
 //
 // Embedded mode (EmbeddedRunner): the job runs in the calling thread through
 // server/job_runner.h RunJob, the function pocketd's workers run, so its
@@ -69,7 +74,44 @@ struct ClientOptions {
   // unary_deadline bounds GetServerInfo and health checks (each attempt).
   std::chrono::milliseconds unary_deadline{10000};
   RetryPolicy retry;
+
+  // tls: connect with TLS, trusting tls_root_pem (empty: the system's CAs).
+  // tls_cert_pem and tls_key_pem (both or neither) are this client's
+  // certificate for a server that requires one (mutual TLS).
+  bool tls = false;
+  std::string tls_root_pem;
+  std::string tls_cert_pem;
+  std::string tls_key_pem;
+  // tls_server_name: the name the server's certificate must carry; empty:
+  // the host of the target.
+  std::string tls_server_name;
+  // token: sent as `authorization: Bearer <token>` on every call; empty:
+  // none.
+  std::string token;
 };
+
+// SecurityFiles name the files of a client's TLS and token (what `pocket`'s
+// --tls-ca, --tls-cert, --tls-key and --token-file give).
+struct SecurityFiles {
+  std::string tls_ca;    // PEM roots; setting it turns TLS on
+  std::string tls_cert;  // PEM client certificate (with tls_key)
+  std::string tls_key;
+  std::string token_file;  // first non-empty line is the token
+  // tls: TLS with the system's roots when tls_ca is empty.
+  bool tls = false;
+};
+
+// LoadSecurityFiles reads `files` into `options` (tls, the PEMs, token).
+// Without a token file the token comes from the environment variable
+// POCKETING_TOKEN when it is set. A client certificate turns TLS on. Errors
+// name the flag and the file: "--tls-ca=ca.pem: cannot read".
+ClientStatus LoadSecurityFiles(const SecurityFiles& files, ClientOptions* options);
+
+// ExplainSecurityFailure rewrites a failed call's message to say which of
+// TLS, the client certificate or the token is the likely cause, when the
+// status points at one of them (UNAUTHENTICATED; UNAVAILABLE with a TLS or
+// connection error). Other statuses are returned as they are.
+ClientStatus ExplainSecurityFailure(ClientStatus status, const ClientOptions& options);
 
 // BackoffDelay returns the wait before retry number `retry` (1 for the first
 // retry) before jitter: min(max_backoff, initial_backoff *
@@ -96,7 +138,8 @@ class ToolpathRunner {
 // are); each call blocks its calling thread.
 class PocketingClient final : public ToolpathRunner {
  public:
-  // Connect returns a client of `target` ("host:port"; plaintext). It does
+  // Connect returns a client of `target` ("host:port"; TLS when options.tls
+  // says so, else plaintext). It does
   // not wait for the connection: the first call makes it (and retries while
   // the server is not up yet, within the retry policy).
   static std::unique_ptr<PocketingClient> Connect(const std::string& target,
@@ -127,6 +170,9 @@ class PocketingClient final : public ToolpathRunner {
   // Retrying calls `attempt` (which returns the decoded status and whether it
   // may be retried) under the retry policy.
   ClientStatus Retrying(const std::function<ClientStatus(bool* may_retry)>& attempt);
+
+  // Prepare sets a call's token metadata.
+  void Prepare(grpc::ClientContext* context) const;
 
   ClientOptions options_;
   std::shared_ptr<grpc::Channel> channel_;

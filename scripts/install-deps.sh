@@ -19,6 +19,8 @@ PACKAGES=(
   # Service stack.
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libabsl-dev libspdlog-dev libfmt-dev grpc-proto
+  # pocketd --metrics-listen's HTTP server (MIT).
+  libcivetweb-dev
   golang-github-gogo-googleapis-dev
   # Tests and benchmarks.
   libgtest-dev libgmock-dev googletest libbenchmark-dev
@@ -42,6 +44,9 @@ PACKAGES=(
   # Container image build and test (ccache: the image build's compile cache;
   # iproute2: the image test's private loopback).
   podman buildah debootstrap ccache iproute2
+  # TLS tests: the openssl command makes their certificates; the metrics
+  # test parses the exposition with the Prometheus client's own parser.
+  openssl python3-prometheus-client
   # Misc.
   procps time ca-certificates
 )
@@ -56,7 +61,7 @@ TEST_ONLY_PACKAGES=(
   python3-protobuf python3-pip python3-venv freecad-python3
   libxml2-utils librsvg2-bin
   podman buildah debootstrap iproute2
-  procps time
+  procps time openssl python3-prometheus-client
 )
 
 case "${1:-}" in

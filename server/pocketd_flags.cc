@@ -145,6 +145,59 @@ std::vector<Flag> Flags() {
          }
          return Bad("log-level", v, "one of trace, debug, info, warn, error, critical, off");
        }});
+  flags.push_back({"tls-cert", "FILE",
+                   "serve TLS with this PEM certificate chain (with --tls-key); re-read when it "
+                   "changes. Default: none (plaintext, with a warning unless the address is "
+                   "loopback)",
+                   [](absl::string_view v, PocketdFlags* f) {
+                     if (v.empty()) return Bad("tls-cert", v, "a PEM file");
+                     f->server.tls_cert_file = std::string(v);
+                     return absl::OkStatus();
+                   }});
+  flags.push_back({"tls-key", "FILE", "the PEM private key of --tls-cert. Default: none",
+                   [](absl::string_view v, PocketdFlags* f) {
+                     if (v.empty()) return Bad("tls-key", v, "a PEM file");
+                     f->server.tls_key_file = std::string(v);
+                     return absl::OkStatus();
+                   }});
+  flags.push_back({"tls-client-ca", "FILE",
+                   "mutual TLS: refuse at the handshake every client without a certificate "
+                   "signed by a CA in this PEM file (needs --tls-cert). Default: none",
+                   [](absl::string_view v, PocketdFlags* f) {
+                     if (v.empty()) return Bad("tls-client-ca", v, "a PEM file");
+                     f->server.tls_client_ca_file = std::string(v);
+                     return absl::OkStatus();
+                   }});
+  flags.push_back({"tls-refresh", "SECONDS",
+                   absl::StrCat("how often the TLS files are checked for changes (a renewed "
+                                "certificate is used by new connections). Default ",
+                                d.server.tls_refresh_interval.count()),
+                   [](absl::string_view v, PocketdFlags* f) {
+                     uint32_t seconds = 0;
+                     absl::Status s = ParseU32("tls-refresh", v, 1, 86400, &seconds);
+                     if (s.ok()) f->server.tls_refresh_interval = std::chrono::seconds(seconds);
+                     return s;
+                   }});
+  flags.push_back({"auth-tokens", "FILE",
+                   "calls need `authorization: Bearer <token>` with a token of FILE, else "
+                   "UNAUTHENTICATED (health and reflection stay open). One `TOKEN NAME "
+                   "[max_running=N] [max_queued=N]` per line, # comments; re-read on SIGHUP. "
+                   "Default: none (every caller is let in)",
+                   [](absl::string_view v, PocketdFlags* f) {
+                     if (v.empty()) return Bad("auth-tokens", v, "a token file");
+                     f->server.auth_tokens_file = std::string(v);
+                     return absl::OkStatus();
+                   }});
+  flags.push_back({"metrics-listen", "HOST:PORT",
+                   "serve Prometheus metrics (GET /metrics, plain HTTP) on this address; port 0 "
+                   "picks a free port (logged as \"metrics on\"). Default: none",
+                   [](absl::string_view v, PocketdFlags* f) {
+                     if (v.empty() || v.find(':') == absl::string_view::npos) {
+                       return Bad("metrics-listen", v, "HOST:PORT");
+                     }
+                     f->metrics_listen = std::string(v);
+                     return absl::OkStatus();
+                   }});
   flags.push_back({"port-file", "PATH",
                    "write the bound port to PATH (one line) once serving. Default: none",
                    [](absl::string_view v, PocketdFlags* f) {
@@ -207,7 +260,7 @@ std::string PocketdUsage() {
                   "Serves pocketing.v1.PocketingService, grpc.health.v1.Health (NOT_SERVING while "
                   "draining) and server reflection. SIGTERM or SIGINT drains: new jobs get "
                   "UNAVAILABLE, accepted jobs run within --grace, the rest are cancelled, exit "
-                  "0.\n");
+                  "0. SIGHUP re-reads --auth-tokens (a bad file keeps the tokens in use).\n");
   return usage;
 }
 

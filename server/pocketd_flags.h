@@ -27,6 +27,9 @@ struct PocketdFlags {
   // retain_march_mib: MiB of finished jobs' grid arrays kept mapped for
   // later jobs (RetainMarchMemory, core/fast_marcher.h); 0 keeps none.
   uint64_t retain_march_mib = 512;
+  // metrics_listen: when not empty, host:port of the Prometheus endpoint
+  // (GET /metrics; port 0 picks a free port, logged).
+  std::string metrics_listen;
   // port_file: when not empty, the bound port is written there (one line).
   std::string port_file;
   // help: --help was given; print PocketdUsage() and exit 0.

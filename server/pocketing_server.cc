@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <climits>
+#include <fstream>
+#include <sstream>
 #include <thread>
 #include <utility>
 
@@ -11,6 +13,9 @@
 #include "absl/strings/str_cat.h"
 #include "grpcpp/ext/proto_server_reflection_plugin.h"
 #include "grpcpp/health_check_service_interface.h"
+#include "grpcpp/security/server_credentials.h"
+#include "grpcpp/security/tls_certificate_provider.h"
+#include "grpcpp/security/tls_credentials_options.h"
 
 namespace pocketing::server {
 namespace {
@@ -43,7 +48,66 @@ absl::Status CheckOptions(const ServerOptions& o) {
   if (o.keepalive_time.count() <= 0 || o.keepalive_timeout.count() <= 0) {
     return absl::InvalidArgumentError("keepalive time and timeout must be > 0");
   }
+  if (o.tls_cert_file.empty() != o.tls_key_file.empty()) {
+    return absl::InvalidArgumentError("--tls-cert and --tls-key go together: give both or neither");
+  }
+  if (!o.tls_client_ca_file.empty() && o.tls_cert_file.empty()) {
+    return absl::InvalidArgumentError(
+        "--tls-client-ca needs --tls-cert and --tls-key (mutual TLS is TLS)");
+  }
+  if (o.tls_refresh_interval.count() <= 0) {
+    return absl::InvalidArgumentError("the TLS refresh interval must be > 0");
+  }
   return absl::OkStatus();
+}
+
+// CheckPemFile checks that `path` (given by --`flag`) is readable and holds
+// a PEM block of `kind` ("CERTIFICATE", "PRIVATE KEY"), so that a wrong
+// file is refused at start, naming the flag, not at the first handshake.
+absl::Status CheckPemFile(const char* flag, const std::string& path, const char* kind) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return absl::InvalidArgumentError(absl::StrCat("--", flag, "=", path, ": cannot read"));
+  std::ostringstream text;
+  text << in.rdbuf();
+  const std::string pem = text.str();
+  const size_t begin = pem.find("-----BEGIN ");
+  const size_t line_end = begin == std::string::npos ? begin : pem.find("-----", begin + 11);
+  if (begin == std::string::npos || line_end == std::string::npos ||
+      pem.substr(begin, line_end - begin).find(kind) == std::string::npos) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--", flag, "=", path, ": not a PEM file with a ", kind, " block"));
+  }
+  return absl::OkStatus();
+}
+
+// ServerCredentials returns plaintext credentials, or TLS ones fed by gRPC's
+// file watcher (re-read every refresh interval; new handshakes use the new
+// files, open connections and their jobs go on).
+absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> ServerCredentials(const ServerOptions& o) {
+  if (o.tls_cert_file.empty()) return grpc::InsecureServerCredentials();
+  if (absl::Status s = CheckPemFile("tls-cert", o.tls_cert_file, "CERTIFICATE"); !s.ok()) return s;
+  if (absl::Status s = CheckPemFile("tls-key", o.tls_key_file, "PRIVATE KEY"); !s.ok()) return s;
+  if (!o.tls_client_ca_file.empty()) {
+    if (absl::Status s = CheckPemFile("tls-client-ca", o.tls_client_ca_file, "CERTIFICATE");
+        !s.ok()) {
+      return s;
+    }
+  }
+  auto provider = std::make_shared<grpc::experimental::FileWatcherCertificateProvider>(
+      o.tls_key_file, o.tls_cert_file, o.tls_client_ca_file,
+      static_cast<unsigned int>(o.tls_refresh_interval.count()));
+  grpc::experimental::TlsServerCredentialsOptions tls(provider);
+  tls.watch_identity_key_cert_pairs();
+  if (o.tls_client_ca_file.empty()) {
+    tls.set_cert_request_type(GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE);
+  } else {
+    tls.watch_root_certs();
+    tls.set_cert_request_type(GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY);
+  }
+  std::shared_ptr<grpc::ServerCredentials> credentials =
+      grpc::experimental::TlsServerCredentials(tls);
+  if (credentials == nullptr) return absl::InternalError("gRPC refused the TLS options");
+  return credentials;
 }
 
 // WithPort returns `listen` with its port replaced by `port`.
@@ -67,7 +131,22 @@ absl::StatusOr<std::unique_ptr<PocketingServer>> PocketingServer::Start(
   s->validators_ =
       std::make_unique<WorkerPool>(options.validation_threads, options.validation_queue);
 
+  absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials = ServerCredentials(options);
+  if (!credentials.ok()) return credentials.status();
+
   ServiceOptions service_options;
+  if (!options.auth_tokens_file.empty()) {
+    absl::StatusOr<std::vector<TokenEntry>> entries = LoadTokenFile(options.auth_tokens_file);
+    if (!entries.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--auth-tokens: ", entries.status().message()));
+    }
+    s->tokens_ = std::make_unique<TokenStore>();
+    s->tokens_->Replace(*std::move(entries));
+    s->client_limiter_ = std::make_unique<ClientLimiter>();
+    service_options.tokens = s->tokens_.get();
+    service_options.client_limiter = s->client_limiter_.get();
+  }
   service_options.limits = options.limits;
   service_options.max_unsent_levels = options.max_unsent_levels;
   service_options.stall_timeout = options.stall_timeout;
@@ -81,7 +160,7 @@ absl::StatusOr<std::unique_ptr<PocketingServer>> PocketingServer::Start(
 
   grpc::ServerBuilder builder;
   int bound_port = 0;
-  builder.AddListeningPort(options.listen, grpc::InsecureServerCredentials(), &bound_port);
+  builder.AddListeningPort(options.listen, *credentials, &bound_port);
   // Two servers must never share a port by accident.
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS,
@@ -105,6 +184,17 @@ absl::StatusOr<std::unique_ptr<PocketingServer>> PocketingServer::Start(
     health->SetServingStatus(true);
   }
   return s;
+}
+
+absl::StatusOr<size_t> PocketingServer::ReloadTokens() {
+  if (tokens_ == nullptr) {
+    return absl::FailedPreconditionError("no --auth-tokens file: nothing to reload");
+  }
+  absl::StatusOr<std::vector<TokenEntry>> entries = LoadTokenFile(options_.auth_tokens_file);
+  if (!entries.ok()) return entries.status();
+  const size_t count = entries->size();
+  tokens_->Replace(*std::move(entries));
+  return count;
 }
 
 PocketingServer::~PocketingServer() {

@@ -60,6 +60,20 @@ struct ServerOptions {
   // it when no answer comes within keepalive_timeout.
   std::chrono::milliseconds keepalive_time{60000};
   std::chrono::milliseconds keepalive_timeout{20000};
+  // tls_cert_file and tls_key_file (PEM): serve TLS with this certificate
+  // chain and key (both or neither; neither: plaintext). gRPC's file
+  // watcher re-reads them every tls_refresh_interval, so a renewed
+  // certificate is used for new connections without a restart.
+  std::string tls_cert_file;
+  std::string tls_key_file;
+  // tls_client_ca_file (PEM, needs TLS): require every client to present a
+  // certificate signed by one of these CAs (mutual TLS); others are refused
+  // at the handshake. Re-read like the certificate.
+  std::string tls_client_ca_file;
+  std::chrono::seconds tls_refresh_interval{10};
+  // auth_tokens_file: when not empty, calls need a bearer token from this
+  // file (client_auth.h has the format); ReloadTokens re-reads it.
+  std::string auth_tokens_file;
 };
 
 // DrainReport says how a drain went.
@@ -98,6 +112,16 @@ class PocketingServer {
   // Later calls return the first report at once.
   DrainReport Drain(std::chrono::milliseconds grace);
 
+  // ReloadTokens re-reads options.auth_tokens_file (pocketd calls it on
+  // SIGHUP). On an error the tokens in use stay as they were. Returns the
+  // number of tokens loaded; FailedPrecondition when the server has none.
+  absl::StatusOr<size_t> ReloadTokens();
+
+  // tls reports whether the server serves TLS (mutual_tls: and requires a
+  // client certificate).
+  bool tls() const { return !options_.tls_cert_file.empty(); }
+  bool mutual_tls() const { return !options_.tls_client_ca_file.empty(); }
+
   // service and pool are for inspection (tests, metrics).
   const PocketingService& service() const { return *service_; }
   const WorkerPool& pool() const { return *pool_; }
@@ -108,6 +132,8 @@ class PocketingServer {
   ServerOptions options_;
   std::unique_ptr<WorkerPool> pool_;
   std::unique_ptr<WorkerPool> validators_;
+  std::unique_ptr<TokenStore> tokens_;
+  std::unique_ptr<ClientLimiter> client_limiter_;
   std::unique_ptr<PocketingService> service_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;

@@ -6,10 +6,12 @@
 #include <deque>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <string_view>
 #include <utility>
 
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "core/toolpath.h"
 #include "server/convert.h"
@@ -136,6 +138,27 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
         prepare_task_(this) {
     service_->CallStarted();
     StatCounters& stats = service_->stats_;
+    if (grpc::Status auth = service_->Authenticate(*context_, &client_); !auth.ok()) {
+      ++stats.rejected_unauthenticated;
+      spdlog::info("job {} rejected status=UNAUTHENTICATED peer={}: {}", job_id_, context_->peer(),
+                   auth.error_message());
+      EndJob(std::move(auth));
+      return;
+    }
+    if (ClientLimiter* limiter = service_->options_.client_limiter;
+        limiter != nullptr && service_->options_.tokens != nullptr) {
+      uint32_t in_server = 0;
+      if (!limiter->TryAdmit(client_, &in_server)) {
+        ++stats.rejected_client_limit;
+        service_->CountClient(client_.name, &ClientJobStats::client_limit);
+        grpc::Status status = ClientLimit(in_server);
+        spdlog::info("job {} rejected status=RESOURCE_EXHAUSTED client={} peer={}: {}", job_id_,
+                     client_.name, context_->peer(), status.error_message());
+        EndJob(std::move(status));
+        return;
+      }
+      admitted_by_limiter_ = true;
+    }
     if (service_->draining()) {
       ++stats.rejected_draining;
       EndJob(Draining());
@@ -272,9 +295,9 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
       } else {
         ++stats.failed;
       }
-      spdlog::info("job {} rejected status={} label=\"{}\" peer={}: {}", job_id_,
-                   StatusCodeName(status.error_code()), LogSafe(label_), context_->peer(),
-                   status.error_message());
+      spdlog::info("job {} rejected status={} client={} label=\"{}\" peer={}: {}", job_id_,
+                   StatusCodeName(status.error_code()), client_.name, LogSafe(label_),
+                   context_->peer(), status.error_message());
       EndJob(status);
       Unref();
       return;
@@ -290,6 +313,7 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
     switch (service_->pool_->TrySubmit(this)) {
       case WorkerPool::SubmitResult::kAccepted: {
         ++stats.accepted;
+        service_->CountClient(client_.name, &ClientJobStats::accepted);
         if (StopRequested()) {
           // The client left while the job was being queued (see OnCancel).
           service_->pool_->Remove(this);
@@ -343,11 +367,13 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
     started_ = Clock::now();
     StopIfDeadlinePassed();  // RunPreparedJob then runs nothing
     const double queue_seconds = SecondsBetween(submitted_, started_);
+    service_->queue_wait_seconds_.Observe(queue_seconds);
+    service_->grid_nodes_.Observe(static_cast<double>(grid_.node_count()));
     spdlog::info(
-        "job {} start label=\"{}\" peer={} grid={}x{} h={:.6g} nodes={} scheme={} "
+        "job {} start client={} label=\"{}\" peer={} grid={}x{} h={:.6g} nodes={} scheme={} "
         "queue={:.3f}s",
-        job_id_, LogSafe(label_), context_->peer(), grid_.width, grid_.height, grid_.h,
-        grid_.node_count(), SchemeName(scheme_), queue_seconds);
+        job_id_, client_.name, LogSafe(label_), context_->peer(), grid_.width, grid_.height,
+        grid_.h, grid_.node_count(), SchemeName(scheme_), queue_seconds);
     run_status_ = RunPreparedJob(
         *job_, queue_seconds, [this](Response&& event) { return Emit(std::move(event)); },
         [this] { return StopRequested(); }, &outcome_);
@@ -359,13 +385,14 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
     job_.reset();
     const grpc::Status status = FinalStatus(run_status_);
     Count(status);
+    service_->job_seconds_.Observe(outcome_.run_seconds);
     const v1::JobSummary& s = outcome_.summary;
     spdlog::info(
-        "job {} end status={} label=\"{}\" grid={}x{} levels={} queue={:.3f}s "
+        "job {} end status={} client={} label=\"{}\" grid={}x{} levels={} queue={:.3f}s "
         "init={:.3f}s march={:.3f}s contour={:.3f}s run={:.3f}s{}{}{}",
-        job_id_, StatusCodeName(status.error_code()), LogSafe(label_), grid_.width, grid_.height,
-        outcome_.levels_emitted, SecondsBetween(submitted_, started_), s.initialize_seconds(),
-        s.march_seconds(), s.contour_seconds(), outcome_.run_seconds,
+        job_id_, StatusCodeName(status.error_code()), client_.name, LogSafe(label_), grid_.width,
+        grid_.height, outcome_.levels_emitted, SecondsBetween(submitted_, started_),
+        s.initialize_seconds(), s.march_seconds(), s.contour_seconds(), outcome_.run_seconds,
         s.has_machining()
             ? absl::StrFormat(" passes=%d residual_area=%.6g", outcome_.passes_emitted,
                               s.machining().coverage().residual_area())
@@ -379,9 +406,9 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
     SetStop(StopReason::kShutdown);  // no effect when the client already left
     const grpc::Status status = StoppedBeforeStart();
     Count(status);
-    spdlog::info("job {} end status={} label=\"{}\" grid={}x{} levels=0 never ran: {}", job_id_,
-                 StatusCodeName(status.error_code()), LogSafe(label_), grid_.width, grid_.height,
-                 status.error_message());
+    spdlog::info("job {} end status={} client={} label=\"{}\" grid={}x{} levels=0 never ran: {}",
+                 job_id_, StatusCodeName(status.error_code()), client_.name, LogSafe(label_),
+                 grid_.width, grid_.height, status.error_message());
     EndJob(status);
   }
 
@@ -389,6 +416,12 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
     SetStop(StopReason::kShutdown);
     std::lock_guard<std::mutex> lock(mu_);
     space_.notify_all();
+  }
+
+  // A client's jobs share its max_running (set before the job is queued).
+  std::string group() const override { return client_.name; }
+  uint32_t group_max_running() const override {
+    return admitted_by_limiter_ ? client_.limits.max_running : 0;
   }
 
  private:
@@ -421,6 +454,19 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
                         "server is draining and accepts no new jobs; retry on another instance");
   }
 
+  grpc::Status ClientLimit(uint32_t in_server) const {
+    const ClientLimits& limits = client_.limits;
+    return ErrorInfoStatus(
+        grpc::StatusCode::RESOURCE_EXHAUSTED,
+        absl::StrFormat("client %s has %d jobs in the server, its limit (max_running=%d + "
+                        "max_queued=%d); retry when one has ended",
+                        client_.name, in_server, limits.max_running, limits.max_queued),
+        "CLIENT_LIMIT",
+        {{"client", client_.name},
+         {"max_running", absl::StrCat(limits.max_running)},
+         {"max_queued", absl::StrCat(limits.max_queued)}});
+  }
+
   grpc::Status QueueFull() const {
     const WorkerPool& pool = *service_->pool_;
     return ErrorInfoStatus(
@@ -437,7 +483,10 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
   void Unref() {
     if (refs_.fetch_sub(1, std::memory_order_acq_rel) == 1) delete this;
   }
-  ~ToolpathReactor() override { service_->CallEnded(); }
+  ~ToolpathReactor() override {
+    if (admitted_by_limiter_) service_->options_.client_limiter->Release(client_.name);
+    service_->CallEnded();
+  }
 
   // StoppedBeforeStart is the status of a job stopped before it ran.
   grpc::Status StoppedBeforeStart() const {
@@ -493,6 +542,10 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
     }
     lock.lock();
     if (broken_ || StopRequested()) return false;
+    if (event.has_level() && !first_level_seen_) {
+      first_level_seen_ = true;
+      service_->first_level_seconds_.Observe(SecondsBetween(submitted_, Clock::now()));
+    }
     pending_.push_back(std::move(bytes));
     Pump(lock);
     return true;
@@ -574,6 +627,7 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
     StatCounters& stats = service_->stats_;
     if (status.ok()) {
       ++stats.completed;
+      service_->CountClient(client_.name, &ClientJobStats::completed);
       return;
     }
     switch (status.error_code()) {
@@ -603,6 +657,9 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
   const std::string job_id_;
   std::atomic<int> refs_{1};  // gRPC's, until OnDone
   PrepareTask prepare_task_;
+  // client_ is set by the constructor (Authenticate), then read-only.
+  ClientIdentity client_;
+  bool admitted_by_limiter_ = false;  // counted by the client limiter
 
   // Set before the job is queued (constructor, Prepare, FinishPrepare), then
   // read-only; the pools' locks order these writes before the reads.
@@ -626,7 +683,8 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
   std::deque<grpc::ByteBuffer> pending_;  // serialized events not yet handed to gRPC
   grpc::ByteBuffer in_flight_;            // the event being written
   bool writing_ = false;
-  bool broken_ = false;  // cancelled or a write failed: write nothing more
+  bool first_level_seen_ = false;  // the first level's time was observed
+  bool broken_ = false;            // cancelled or a write failed: write nothing more
   bool job_done_ = false;
   bool finished_ = false;
   grpc::Status final_status_;
@@ -647,9 +705,44 @@ grpc::ServerWriteReactor<grpc::ByteBuffer>* PocketingService::GenerateToolpath(
   return reactor;
 }
 
+grpc::Status PocketingService::Authenticate(const grpc::CallbackServerContext& context,
+                                            ClientIdentity* client) const {
+  client->name = "-";
+  if (options_.tokens == nullptr) return grpc::Status::OK;
+  const auto& metadata = context.client_metadata();
+  const auto it = metadata.find("authorization");
+  if (it == metadata.end()) {
+    return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
+                        "this server needs a token: send `authorization: Bearer <token>` "
+                        "metadata");
+  }
+  const std::optional<std::string> token =
+      ParseBearer(absl::string_view(it->second.data(), it->second.size()));
+  if (!token.has_value()) {
+    return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
+                        "the authorization metadata is not `Bearer <token>`");
+  }
+  std::optional<ClientIdentity> found = options_.tokens->Lookup(*token);
+  if (!found.has_value()) {
+    return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
+                        "the token is not valid (unknown or revoked)");
+  }
+  *client = std::move(*found);
+  return grpc::Status::OK;
+}
+
 grpc::ServerUnaryReactor* PocketingService::GetServerInfo(grpc::CallbackServerContext* context,
                                                           const v1::GetServerInfoRequest*,
                                                           v1::GetServerInfoResponse* response) {
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  ClientIdentity client;
+  if (grpc::Status auth = Authenticate(*context, &client); !auth.ok()) {
+    stats_.rejected_unauthenticated.fetch_add(1);
+    spdlog::info("GetServerInfo rejected status=UNAUTHENTICATED peer={}: {}", context->peer(),
+                 auth.error_message());
+    reactor->Finish(auth);
+    return reactor;
+  }
   response->set_version(POCKETING_VERSION);
   response->add_schemes(v1::SCHEME_AXIS);
   response->add_schemes(v1::SCHEME_MULTI_STENCIL);
@@ -666,9 +759,19 @@ grpc::ServerUnaryReactor* PocketingService::GetServerInfo(grpc::CallbackServerCo
   // "machining": GenerateToolpathRequest.machining is honoured (passes and
   // coverage are streamed).
   response->add_features("machining");
-  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
   reactor->Finish(grpc::Status::OK);
   return reactor;
+}
+
+void PocketingService::CountClient(const std::string& client, uint64_t ClientJobStats::*counter) {
+  if (options_.tokens == nullptr) return;
+  std::lock_guard<std::mutex> lock(client_stats_mu_);
+  ++(client_stats_[client].*counter);
+}
+
+std::map<std::string, ClientJobStats> PocketingService::client_stats() const {
+  std::lock_guard<std::mutex> lock(client_stats_mu_);
+  return client_stats_;
 }
 
 void PocketingService::CallStarted() {
@@ -705,6 +808,8 @@ ServiceStats PocketingService::stats() const {
   s.rejected_too_large = stats_.rejected_too_large.load();
   s.rejected_queue_full = stats_.rejected_queue_full.load();
   s.rejected_draining = stats_.rejected_draining.load();
+  s.rejected_unauthenticated = stats_.rejected_unauthenticated.load();
+  s.rejected_client_limit = stats_.rejected_client_limit.load();
   return s;
 }
 

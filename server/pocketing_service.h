@@ -26,11 +26,14 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
+#include <map>
 #include <mutex>
 #include <string>
 
 #include "grpcpp/grpcpp.h"
 #include "pocketing/v1/pocketing.grpc.pb.h"
+#include "server/client_auth.h"
+#include "server/histogram.h"
 #include "server/job_runner.h"
 #include "server/worker_pool.h"
 
@@ -50,21 +53,39 @@ struct ServiceOptions {
   // max_request_bytes is reported in GetServerInfo (the server builder
   // enforces it).
   uint64_t max_request_bytes = 0;
+  // tokens: when not null, every GenerateToolpath and GetServerInfo call
+  // needs `authorization: Bearer <token>` metadata with one of these tokens
+  // (else UNAUTHENTICATED), and the token's client name is logged. Must
+  // outlive the service.
+  const TokenStore* tokens = nullptr;
+  // client_limiter: with tokens, counts each client's jobs against its
+  // limits (RESOURCE_EXHAUSTED, ErrorInfo reason CLIENT_LIMIT). Must outlive
+  // the service.
+  ClientLimiter* client_limiter = nullptr;
 };
 
 // ServiceStats counts calls by outcome since the service started.
 struct ServiceStats {
-  uint64_t accepted = 0;             // passed validation and admission
-  uint64_t completed = 0;            // streamed their summary
-  uint64_t client_cancelled = 0;     // the client cancelled (running or queued)
-  uint64_t deadline_exceeded = 0;    // the client's deadline passed
-  uint64_t client_stalled = 0;       // the client stopped reading
-  uint64_t shutdown_cancelled = 0;   // cancelled by a drain past its grace
-  uint64_t failed = 0;               // the solver failed
-  uint64_t rejected_invalid = 0;     // INVALID_ARGUMENT
-  uint64_t rejected_too_large = 0;   // RESOURCE_EXHAUSTED: grid too large
-  uint64_t rejected_queue_full = 0;  // RESOURCE_EXHAUSTED: queue full
-  uint64_t rejected_draining = 0;    // UNAVAILABLE: draining
+  uint64_t accepted = 0;                  // passed validation and admission
+  uint64_t completed = 0;                 // streamed their summary
+  uint64_t client_cancelled = 0;          // the client cancelled (running or queued)
+  uint64_t deadline_exceeded = 0;         // the client's deadline passed
+  uint64_t client_stalled = 0;            // the client stopped reading
+  uint64_t shutdown_cancelled = 0;        // cancelled by a drain past its grace
+  uint64_t failed = 0;                    // the solver failed
+  uint64_t rejected_invalid = 0;          // INVALID_ARGUMENT
+  uint64_t rejected_too_large = 0;        // RESOURCE_EXHAUSTED: grid too large
+  uint64_t rejected_queue_full = 0;       // RESOURCE_EXHAUSTED: queue full
+  uint64_t rejected_draining = 0;         // UNAVAILABLE: draining
+  uint64_t rejected_unauthenticated = 0;  // UNAUTHENTICATED: no or a wrong token
+  uint64_t rejected_client_limit = 0;     // RESOURCE_EXHAUSTED: the client's limit
+};
+
+// ClientJobStats counts one token client's jobs.
+struct ClientJobStats {
+  uint64_t accepted = 0;
+  uint64_t completed = 0;
+  uint64_t client_limit = 0;  // refused: the client's limit
 };
 
 // PocketingService implements pocketing.v1.PocketingService. Thread-safe.
@@ -101,6 +122,16 @@ class PocketingService final
   // stats returns the counters (each read atomically; not a snapshot).
   ServiceStats stats() const;
 
+  // Histograms of accepted jobs (for metrics): seconds from admission to a
+  // worker, to the first level streamed, and of the run; grid nodes.
+  const Histogram& queue_wait_seconds() const { return queue_wait_seconds_; }
+  const Histogram& first_level_seconds() const { return first_level_seconds_; }
+  const Histogram& job_seconds() const { return job_seconds_; }
+  const Histogram& grid_nodes() const { return grid_nodes_; }
+
+  // client_stats returns each token client's job counts (with tokens only).
+  std::map<std::string, ClientJobStats> client_stats() const;
+
   // WaitForNoCalls waits until no GenerateToolpath call is open (every
   // reactor is done), or until `deadline`; returns whether none is open.
   bool WaitForNoCalls(std::chrono::steady_clock::time_point deadline);
@@ -112,8 +143,18 @@ class PocketingService final
   struct StatCounters {
     std::atomic<uint64_t> accepted{0}, completed{0}, client_cancelled{0}, deadline_exceeded{0},
         client_stalled{0}, shutdown_cancelled{0}, failed{0}, rejected_invalid{0},
-        rejected_too_large{0}, rejected_queue_full{0}, rejected_draining{0};
+        rejected_too_large{0}, rejected_queue_full{0}, rejected_draining{0},
+        rejected_unauthenticated{0}, rejected_client_limit{0};
   };
+
+  // Authenticate checks the call's bearer token when options_.tokens is
+  // set: OK with *client filled in, or UNAUTHENTICATED. Without tokens the
+  // client is anonymous ("-"). Never blocks (a lookup under a short lock).
+  grpc::Status Authenticate(const grpc::CallbackServerContext& context,
+                            ClientIdentity* client) const;
+
+  // CountClient adds to one of a client's counters (no-op without tokens).
+  void CountClient(const std::string& client, uint64_t ClientJobStats::*counter);
 
   std::string NextJobId();
   void CallStarted();
@@ -126,6 +167,14 @@ class PocketingService final
   std::atomic<uint64_t> next_job_{1};
   std::atomic<bool> draining_{false};
   StatCounters stats_;
+
+  Histogram queue_wait_seconds_{{0.001, 0.01, 0.1, 0.5, 1, 2.5, 5, 10, 30, 60, 300}};
+  Histogram first_level_seconds_{{0.01, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10, 30, 60}};
+  Histogram job_seconds_{{0.01, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10, 30, 60, 300}};
+  Histogram grid_nodes_{{1e4, 1e5, 1e6, 4e6, 1.6e7, 6.4e7, 2.56e8}};
+
+  mutable std::mutex client_stats_mu_;
+  std::map<std::string, ClientJobStats> client_stats_;
 
   std::mutex calls_mu_;
   std::condition_variable calls_done_;

@@ -16,7 +16,9 @@
 #include <string>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "core/fast_marcher.h"
+#include "server/metrics_http.h"
 #include "server/pocketd_flags.h"
 #include "server/pocketing_server.h"
 #include "spdlog/sinks/stdout_sinks.h"
@@ -54,6 +56,17 @@ void KeepFreedHeap() {
 #endif
 }
 
+// IsLoopback reports whether a listen address (host:port) is on loopback
+// only.
+bool IsLoopback(const std::string& listen) {
+  const size_t colon = listen.rfind(':');
+  std::string host = colon == std::string::npos ? listen : listen.substr(0, colon);
+  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') {
+    host = host.substr(1, host.size() - 2);
+  }
+  return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -79,18 +92,19 @@ int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::from_str(flags->log_level));
   spdlog::flush_on(spdlog::level::info);
 
-  // The stop signals are blocked in every thread (the threads gRPC and the
-  // pools start inherit the mask) and the main thread takes them with
-  // sigwait once it serves; one that arrives earlier stays pending until
-  // then. No handler runs, so nothing needs to be async-signal-safe, and
-  // TSan, which defers a handler until its thread leaves a blocking call,
-  // has none to defer.
+  // The stop signals and SIGHUP are blocked in every thread (the threads
+  // gRPC and the pools start inherit the mask) and the main thread takes
+  // them with sigwait once it serves; one that arrives earlier stays pending
+  // until then. No handler runs, so nothing needs to be async-signal-safe,
+  // and TSan, which defers a handler until its thread leaves a blocking
+  // call, has none to defer. SIGHUP re-reads the token file.
   sigset_t stop_signals;
   sigemptyset(&stop_signals);
   sigaddset(&stop_signals, SIGTERM);
   sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGHUP);
   if (pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr) != 0) {
-    spdlog::critical("cannot block SIGTERM and SIGINT");
+    spdlog::critical("cannot block SIGTERM, SIGINT and SIGHUP");
     return 1;
   }
 
@@ -106,14 +120,54 @@ int main(int argc, char** argv) {
       s.address(), s.pool().workers(), s.pool().queue_capacity(),
       flags->server.limits.max_grid_nodes, flags->server.limits.request.max_segments,
       flags->server.max_request_bytes, flags->retain_march_mib);
+  if (s.tls()) {
+    spdlog::info("TLS with {} ({}); the files are re-read every {}s", flags->server.tls_cert_file,
+                 s.mutual_tls() ? absl::StrCat("client certificates required, CAs in ",
+                                               flags->server.tls_client_ca_file)
+                                : std::string("no client certificate asked"),
+                 flags->server.tls_refresh_interval.count());
+  } else if (!IsLoopback(s.address())) {
+    spdlog::warn(
+        "plaintext on {}, not a loopback address: calls and toolpaths cross the network "
+        "unencrypted; give --tls-cert and --tls-key (or keep it behind a TLS proxy)",
+        s.address());
+  }
+  if (!flags->server.auth_tokens_file.empty()) {
+    spdlog::info("calls need a bearer token from {} (SIGHUP re-reads it)",
+                 flags->server.auth_tokens_file);
+  }
+  std::unique_ptr<pocketing::server::MetricsServer> metrics;
+  if (!flags->metrics_listen.empty()) {
+    auto started = pocketing::server::MetricsServer::Start(
+        flags->metrics_listen, [&s] { return pocketing::server::RenderMetrics(s); });
+    if (!started.ok()) {
+      spdlog::critical("cannot start: {}", std::string(started.status().message()));
+      return 1;
+    }
+    metrics = *std::move(started);
+    const size_t colon = flags->metrics_listen.rfind(':');
+    spdlog::info("metrics on http://{}:{}/metrics", flags->metrics_listen.substr(0, colon),
+                 metrics->port());
+  }
   if (!flags->port_file.empty() && !WritePortFile(flags->port_file, s.port())) {
     spdlog::critical("cannot write the port file {}", flags->port_file);
     return 1;
   }
 
   int signal_number = 0;
-  if (sigwait(&stop_signals, &signal_number) != 0) {
-    spdlog::critical("waiting for SIGTERM or SIGINT failed; draining now");
+  for (;;) {
+    if (sigwait(&stop_signals, &signal_number) != 0) {
+      spdlog::critical("waiting for SIGTERM or SIGINT failed; draining now");
+      break;
+    }
+    if (signal_number != SIGHUP) break;
+    absl::StatusOr<size_t> reloaded = (*server)->ReloadTokens();
+    if (reloaded.ok()) {
+      spdlog::info("SIGHUP: {} tokens loaded from {}", *reloaded, flags->server.auth_tokens_file);
+    } else {
+      spdlog::error("SIGHUP: {}; the tokens in use are kept",
+                    std::string(reloaded.status().message()));
+    }
   }
   spdlog::info("{}: draining (grace {:.3f}s): new jobs get UNAVAILABLE, health NOT_SERVING",
                signal_number == SIGTERM ? "SIGTERM" : "SIGINT", flags->grace.count() / 1000.0);
@@ -123,6 +177,7 @@ int main(int argc, char** argv) {
       "stopped after {:.3f}s: {} jobs cancelled at the end of the grace period; "
       "since start: {} accepted, {} completed",
       report.seconds, report.cancelled, stats.accepted, stats.completed);
+  metrics.reset();
   server->reset();
   return 0;
 }

@@ -93,14 +93,29 @@ uint32_t WorkerPool::waiting() const {
   return static_cast<uint32_t>(queue_.size());
 }
 
+std::deque<PoolJob*>::iterator WorkerPool::FindRunnable() {
+  for (auto it = queue_.begin(); it != queue_.end(); ++it) {
+    const uint32_t max = (*it)->group_max_running();
+    if (max == 0) return it;
+    const auto running = group_running_.find((*it)->group());
+    if (running == group_running_.end() || running->second < max) return it;
+  }
+  return queue_.end();
+}
+
 void WorkerPool::WorkerLoop() {
   std::unique_lock<std::mutex> lock(mu_);
   for (;;) {
-    work_ready_.wait(lock, [this] { return shutdown_ || !queue_.empty(); });
-    if (queue_.empty()) return;  // shutdown_ and nothing left to run
-    PoolJob* job = queue_.front();
-    queue_.pop_front();
+    work_ready_.wait(lock, [this] { return shutdown_ || FindRunnable() != queue_.end(); });
+    const auto next = FindRunnable();
+    if (next == queue_.end()) return;  // shutdown_ and nothing left to run
+    PoolJob* job = *next;
+    queue_.erase(next);
     running_.insert(job);
+    // The job's group, copied: Complete may destroy the job.
+    const bool limited = job->group_max_running() > 0;
+    const std::string group = limited ? job->group() : std::string();
+    if (limited) ++group_running_[group];
     lock.unlock();
     // A job that throws must not take the thread with it (the pool keeps its
     // size); Complete still runs, and the job reports its own failure.
@@ -110,6 +125,11 @@ void WorkerPool::WorkerLoop() {
     }
     lock.lock();
     running_.erase(job);
+    if (limited) {
+      if (--group_running_[group] == 0) group_running_.erase(group);
+      // A job of the group that waited for this one may start now.
+      work_ready_.notify_all();
+    }
     ++completing_;
     // Complete may destroy the job: the pool must not reference it after.
     lock.unlock();

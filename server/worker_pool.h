@@ -18,7 +18,9 @@
 #include <cstdint>
 #include <deque>
 #include <mutex>
+#include <string>
 #include <thread>
+#include <unordered_map>
 #include <unordered_set>
 #include <vector>
 
@@ -47,6 +49,14 @@ class PoolJob {
   // RequestStop asks a running job to end soon (WorkerPool::CancelAll). Called
   // with the pool's lock held: it must not call back into the pool.
   virtual void RequestStop() = 0;
+
+  // group names the jobs that share a running limit (pocketd: a client), or
+  // is empty; at most group_max_running() jobs of a group run at once (0: no
+  // limit). A job over its group's limit waits in the queue while later
+  // jobs of other groups start. Called with the pool's lock held; both must
+  // not change while the job is in the pool.
+  virtual std::string group() const { return std::string(); }
+  virtual uint32_t group_max_running() const { return 0; }
 };
 
 // WorkerPool runs PoolJobs on a fixed set of threads. Thread-safe.
@@ -103,6 +113,9 @@ class WorkerPool {
 
  private:
   void WorkerLoop();
+  // FindRunnable returns the first queued job whose group is under its
+  // running limit, or queue_.end() (mu_ held).
+  std::deque<PoolJob*>::iterator FindRunnable();
   // AbandonAll abandons `jobs`, outside the lock.
   static void AbandonAll(std::vector<PoolJob*> jobs);
 
@@ -112,7 +125,8 @@ class WorkerPool {
   std::condition_variable idle_;        // a job finished or was removed
   std::deque<PoolJob*> queue_;
   std::unordered_set<PoolJob*> running_;
-  uint32_t completing_ = 0;  // jobs whose Complete is in progress
+  std::unordered_map<std::string, uint32_t> group_running_;  // limited groups only
+  uint32_t completing_ = 0;                                  // jobs whose Complete is in progress
   bool accepting_ = true;
   bool shutdown_ = false;
   std::vector<std::thread> threads_;

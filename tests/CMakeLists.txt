@@ -1,6 +1,7 @@
 # Tests: one directory per layer. Each adds its own gtest executables.
 add_subdirectory(core)
 add_subdirectory(server)
+add_subdirectory(security)
 add_subdirectory(client)
 add_subdirectory(drawings)
 add_subdirectory(topology)

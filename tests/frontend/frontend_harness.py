@@ -99,7 +99,7 @@ def main() -> int:
 
         suite_env = dict(env, POCKETING_TEST_ADDRESS=address, POCKETING_TEST_SERVER_LOG=log_path,
                          POCKETING_TEST_SOURCE_DIR=a.source_dir, POCKETING_TEST_VERSION=a.version,
-                         POCKETING_TEST_POCKET=a.pocket)
+                         POCKETING_TEST_POCKET=a.pocket, POCKETING_TEST_POCKETD=a.pocketd)
         try:
             if a.runner == "python":
                 result = subprocess.run([python, a.suite, "-v"], env=suite_env, cwd=tmp, timeout=a.timeout)

@@ -342,7 +342,7 @@ class ClientTest(unittest.TestCase):
     # --- TLS and tokens -------------------------------------------------------------------
 
     def test_token_is_sent_and_ignored_by_a_plaintext_pocketd(self):
-        # pocketd checks no tokens yet (issue 25): a call with one must still work.
+        # A pocketd without --auth-tokens checks no token: a call with one must still work.
         with pocketing.Client(ADDRESS, timeout=60, token="not-checked-yet") as c:
             self.assertEqual(c._metadata, (("authorization", "Bearer not-checked-yet"),))
             self.assertEqual(c.health(), "SERVING")
@@ -357,10 +357,76 @@ class ClientTest(unittest.TestCase):
         with self.assertRaises(TypeError):
             pocketing.Client(ADDRESS, tls=42)
 
-    @unittest.skip("pocketd has no TLS and no token check yet (issue 25): "
-                   "TLS handshakes and rejected tokens cannot be tested")
     def test_tls_and_token_enforcement(self):
-        pass
+        # A second pocketd with TLS and tokens (issue 25), certificates made by
+        # tests/security/make_test_certs.sh (openssl) in a temp dir removed after.
+        import shutil
+        import signal
+        import subprocess
+        import tempfile
+        if shutil.which("openssl") is None:
+            self.skipTest("no openssl command to make certificates")
+        tmp = tempfile.mkdtemp(prefix="pocketing-tls-")
+        server = None
+        try:
+            subprocess.run(["sh", os.path.join(SOURCE_DIR, "tests", "security", "make_test_certs.sh"), tmp],
+                           check=True, capture_output=True, timeout=30)
+            token = "python-frontend-0123456789"
+            with open(os.path.join(tmp, "tokens"), "w") as f:
+                f.write(f"# the test's client\n{token} python-test\n")
+            port_file = os.path.join(tmp, "port")
+            log = open(os.path.join(tmp, "pocketd.log"), "w")
+            server = subprocess.Popen(
+                [os.environ["POCKETING_TEST_POCKETD"], "--listen=127.0.0.1:0", f"--port-file={port_file}",
+                 f"--tls-cert={tmp}/server.pem", f"--tls-key={tmp}/server.key",
+                 f"--auth-tokens={tmp}/tokens", "--workers=1"],
+                stdin=subprocess.DEVNULL, stdout=log, stderr=log)
+            log.close()
+            give_up = time.monotonic() + 20
+            while not os.path.exists(port_file):
+                self.assertIsNone(server.poll(), "pocketd exited before listening")
+                self.assertLess(time.monotonic(), give_up, "no port file after 20 s")
+                time.sleep(0.05)
+            with open(port_file) as f:
+                address = f"localhost:{f.read().strip()}"
+            with open(os.path.join(tmp, "ca.pem"), "rb") as f:
+                ca = f.read()
+            with open(os.path.join(tmp, "other-ca.pem"), "rb") as f:
+                other_ca = f.read()
+
+            # TLS and the right token: health and a whole job.
+            with pocketing.Client(address, timeout=60, tls=ca, token=token) as c:
+                self.assertEqual(c.health(), "SERVING")
+                events = list(c.generate(circle_pocket(10, 2), tool_radius=1, stepover=1.25))
+                self.assertIsInstance(events[-1], pocketing.Summary)
+            # No token, a wrong token: UNAUTHENTICATED; health stays open.
+            for bad in (None, token[:-1] + "X"):
+                with pocketing.Client(address, timeout=20, tls=ca, token=bad) as c:
+                    self.assertEqual(c.health(), "SERVING")
+                    with self.assertRaises(pocketing.PocketingError) as cm:
+                        list(c.generate(circle_pocket(10, 2), tool_radius=1, stepover=1.25))
+                    self.assertEqual(cm.exception.code, grpc.StatusCode.UNAUTHENTICATED)
+            # A server certificate from a CA the client does not trust, plaintext
+            # against TLS: UNAVAILABLE (the handshake fails).
+            for tls in (other_ca, None):
+                with pocketing.Client(address, timeout=10, tls=tls, token=token) as c:
+                    with self.assertRaises(pocketing.PocketingError) as cm:
+                        c.health()
+                    self.assertEqual(cm.exception.code, grpc.StatusCode.UNAVAILABLE)
+            # And the server serves on.
+            with pocketing.Client(address, timeout=60, tls=ca, token=token) as c:
+                self.assertEqual(c.health(), "SERVING")
+            server.send_signal(signal.SIGTERM)
+            self.assertEqual(server.wait(timeout=30), 0)
+            with open(os.path.join(tmp, "pocketd.log")) as f:
+                text = f.read()
+            self.assertIn("client=python-test", text)
+            self.assertNotIn(token, text)
+        finally:
+            if server is not None and server.poll() is None:
+                server.kill()
+                server.wait(timeout=10)
+            shutil.rmtree(tmp, ignore_errors=True)
 
 
 if __name__ == "__main__":

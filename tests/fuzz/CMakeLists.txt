@@ -81,3 +81,23 @@ foreach(reader dxf svg)
     set_tests_properties(fuzz_seed_corpus_${reader} PROPERTIES LABELS fuzz TIMEOUT 300)
   endif()
 endforeach()
+
+# The token file and bearer parsers (issue 25): token_fuzzer.cc, built the
+# same two ways (token_fuzzer with POCKETING_FUZZ=ON; token_fuzz_replay and a
+# ctest on the seeds of corpus_tokens/ in the normal build).
+add_library(pocketing_token_fuzz_target STATIC token_fuzzer.cc)
+target_include_directories(pocketing_token_fuzz_target PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(pocketing_token_fuzz_target PUBLIC pocketing_auth)
+if(POCKETING_FUZZ)
+  add_executable(token_fuzzer token_fuzzer.cc)
+  target_include_directories(token_fuzzer PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(token_fuzzer PRIVATE pocketing_auth)
+  target_link_options(token_fuzzer PRIVATE -fsanitize=fuzzer)
+endif()
+if(POCKETING_BUILD_TESTS)
+  add_executable(token_fuzz_replay replay_main.cc)
+  target_link_libraries(token_fuzz_replay PRIVATE pocketing_token_fuzz_target)
+  add_test(NAME fuzz_seed_corpus_tokens
+    COMMAND token_fuzz_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus_tokens)
+  set_tests_properties(fuzz_seed_corpus_tokens PROPERTIES LABELS "fuzz;security" TIMEOUT 60)
+endif()

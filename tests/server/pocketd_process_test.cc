@@ -131,8 +131,10 @@ TEST(PocketdProcessTest, ServesThenDrainsOnSigtermAndExitsZero) {
   // One start and one end line for the job, with its id, label and status.
   const std::string text = ReadFile(log);
   const std::string id = accepted.accepted().job_id();
-  EXPECT_NE(text.find("job " + id + " start label=\"drained\""), std::string::npos) << text;
-  EXPECT_NE(text.find("job " + id + " end status=OK label=\"drained\""), std::string::npos) << text;
+  EXPECT_NE(text.find("job " + id + " start client=- label=\"drained\""), std::string::npos)
+      << text;
+  EXPECT_NE(text.find("job " + id + " end status=OK client=- label=\"drained\""), std::string::npos)
+      << text;
   unlink(port_file.c_str());
 }
 

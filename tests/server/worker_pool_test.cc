@@ -182,5 +182,43 @@ TEST(WorkerPoolTest, ZeroQueueAdmitsOnlyIdleWorkers) {
   EXPECT_TRUE(pool.WaitIdle(steady_clock::now() + std::chrono::seconds(10)));
 }
 
+// GroupedJob is a GatedJob of a group with a running limit.
+class GroupedJob : public GatedJob {
+ public:
+  GroupedJob(std::string group, uint32_t max_running)
+      : group_(std::move(group)), max_running_(max_running) {}
+  std::string group() const override { return group_; }
+  uint32_t group_max_running() const override { return max_running_; }
+
+ private:
+  const std::string group_;
+  const uint32_t max_running_;
+};
+
+TEST(WorkerPoolTest, AGroupAtItsRunningLimitWaitsWhileOtherGroupsRun) {
+  WorkerPool pool(3, 4);
+  GroupedJob a1("a", 1), a2("a", 1), b1("b", 1), free1("", 0);
+  ASSERT_EQ(pool.TrySubmit(&a1), WorkerPool::SubmitResult::kAccepted);
+  ASSERT_TRUE(WaitFor(a1.started));
+  ASSERT_EQ(pool.TrySubmit(&a2), WorkerPool::SubmitResult::kAccepted);
+  ASSERT_EQ(pool.TrySubmit(&b1), WorkerPool::SubmitResult::kAccepted);
+  ASSERT_EQ(pool.TrySubmit(&free1), WorkerPool::SubmitResult::kAccepted);
+  // b1 and free1 start on the two free workers; a2 waits behind a1.
+  ASSERT_TRUE(WaitFor(b1.started));
+  ASSERT_TRUE(WaitFor(free1.started));
+  std::this_thread::sleep_for(milliseconds(50));
+  EXPECT_FALSE(a2.started.load());
+  EXPECT_EQ(pool.waiting(), 1u);
+  b1.Release();
+  free1.Release();
+  ASSERT_TRUE(WaitFor(b1.completed));
+  std::this_thread::sleep_for(milliseconds(50));
+  EXPECT_FALSE(a2.started.load());  // free workers, but a's limit
+  a1.Release();
+  ASSERT_TRUE(WaitFor(a2.started));
+  a2.Release();
+  EXPECT_TRUE(pool.WaitIdle(steady_clock::now() + std::chrono::seconds(10)));
+}
+
 }  // namespace
 }  // namespace pocketing::server

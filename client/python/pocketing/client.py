@@ -294,8 +294,9 @@ class Client(_Base):
     Client("127.0.0.1:50051", timeout=60) is a plaintext channel with a 60 s
     deadline per call (None: none). tls=True uses TLS with the system roots,
     tls=<PEM bytes> a root certificate, or pass grpc.ChannelCredentials; token
-    sends `authorization: Bearer <token>` with every call. (pocketd has neither
-    TLS nor tokens yet, issue 25; a plaintext pocketd ignores the header.)"""
+    sends `authorization: Bearer <token>` with every call (pocketd --auth-tokens
+    checks it; without that flag pocketd ignores it). Client certificates
+    (mutual TLS): pass grpc.ssl_channel_credentials(root, key, chain) as tls."""
 
     def __init__(self, address: str, *, timeout: Optional[float] = None, tls=None,
                  token: Optional[str] = None, options: Sequence[Tuple[str, Any]] = ()):
