@@ -777,10 +777,18 @@ BoundaryPoint Boundary::Nearest(Vec2 q) const {
 }
 
 std::optional<BoundaryPoint> Boundary::NearestWithin(Vec2 q, double limit) const {
-  return NearestWithin(q, limit, static_cast<LoopId>(loop_count()));
+  return NearestWithinImpl<false>(q, limit, 0);
 }
 
 std::optional<BoundaryPoint> Boundary::NearestWithin(Vec2 q, double limit, LoopId skip) const {
+  return NearestWithinImpl<true>(q, limit, skip);
+}
+
+// NearestWithinImpl is both NearestWithin: with kSkip, the features of loop
+// `skip` are not measured (a separate instance, so that the plain query,
+// the initialization's, pays nothing for it).
+template <bool kSkip>
+std::optional<BoundaryPoint> Boundary::NearestWithinImpl(Vec2 q, double limit, LoopId skip) const {
   if (!IsFinite(q)) {
     BoundaryPoint nan;
     nan.point = q;
@@ -815,7 +823,9 @@ std::optional<BoundaryPoint> Boundary::NearestWithin(Vec2 q, double limit, LoopI
       for (uint32_t k = node.begin; k < node.end; ++k) {
         const IndexItem& item = index_items_[k];
         if (!(SquaredDistanceToBox(q, item.box) < best_sq)) continue;
-        if (feature_loop_[item.feature] == skip) continue;
+        if constexpr (kSkip) {
+          if (feature_loop_[item.feature] == skip) continue;
+        }
         bool seen = false;
         for (int c = 0; c < cache_size && !seen; ++c) seen = cache[c] == item.feature;
         if (seen) continue;

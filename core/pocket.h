@@ -210,6 +210,8 @@ class Boundary {
   // kJointT: Side treats a closest point this near a joint (in t) as the
   // joint, whose pseudo-normal decides.
   static constexpr double kJointT = 1e-9;
+  template <bool kSkip>
+  std::optional<BoundaryPoint> NearestWithinImpl(Vec2 q, double limit, LoopId skip) const;
   // SideNearJoint is Side where the closest point is a joint (or on a
   // Bézier span, or `at` names no feature).
   int SideNearJoint(Vec2 q, const BoundaryPoint& at) const;
