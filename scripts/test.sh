@@ -46,6 +46,7 @@ asan_tests=(geometry_test pocket_test initialization_test fast_marcher_test cont
   curves_test loop_assembly_test json_input_test dxf_input_test svg_input_test svg_output_test
   gcode_output_test jsonl_output_test examples_test pocket_cli_test pocketing_client_test
   bad_input_test bad_drawing_test fault_test request_fuzz_replay dxf_fuzz_replay svg_fuzz_replay
+  token_fuzz_replay client_auth_test
   pocket)  # pocket: tests/drawings' drawing_corpus_test (label client) runs it
 ninja -C "$asan" -j "$jobs" "${asan_tests[@]}"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=1 \
