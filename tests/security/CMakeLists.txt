@@ -39,13 +39,14 @@ if(OPENSSL_COMMAND)
     PROPERTIES LABELS server TIMEOUT 180)
 endif()
 
-# metrics_test.py: pocketd --metrics-listen scraped and parsed with
+# metrics_test.py (labels security and metrics, not server: the sanitizer
+# stages build no `pocket` for it): pocketd --metrics-listen scraped and parsed with
 # python3-prometheus-client's parser (skipped, exit 77, without it).
 find_program(POCKETING_SECURITY_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(POCKETING_SECURITY_PYTHON3)
   add_test(NAME pocketd_metrics_test
     COMMAND ${POCKETING_SECURITY_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/metrics_test.py
       $<TARGET_FILE:pocketd> $<TARGET_FILE:pocket> ${PROJECT_SOURCE_DIR})
-  set_tests_properties(pocketd_metrics_test PROPERTIES LABELS "server;metrics" TIMEOUT 180
+  set_tests_properties(pocketd_metrics_test PROPERTIES LABELS "security;metrics" TIMEOUT 180
     SKIP_RETURN_CODE 77)
 endif()
