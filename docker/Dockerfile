@@ -6,6 +6,8 @@
 #   podman build --format docker -f docker/Dockerfile -t pocketing/pocketd .
 # (--format docker keeps the HEALTHCHECK, which the OCI image format lacks.)
 # Run: docker run -p 50051:50051 pocketing/pocketd --workers=2
+# (plaintext; docker/compose.yaml and docker/k8s run it with TLS, tokens and
+# metrics: docs/deployment.md).
 # (arguments are appended to the ENTRYPOINT's flags; a repeated flag wins).
 #
 # Build arguments:
@@ -43,6 +45,18 @@ RUN mkdir -p /ccache \
  && cat /out/runtime-packages.txt \
  && rm -rf /build
 
+# ---- certs: openssl and docker/make-dev-certs.sh, for docker/compose.yaml's
+# one-shot `certs` service, which makes development certificates and tokens
+# into a volume when the stack starts (none is committed). Not part of the
+# pocketd image (the runtime stage below is the last, the default target).
+FROM ${BASE} AS certs
+ENV DEBIAN_FRONTEND=noninteractive
+RUN apt-get update -q \
+ && apt-get install -y -q --no-install-recommends openssl \
+ && apt-get clean && rm -rf /var/lib/apt/lists/*
+COPY docker/make-dev-certs.sh /usr/local/bin/make-dev-certs.sh
+ENTRYPOINT ["/bin/sh", "/usr/local/bin/make-dev-certs.sh"]
+
 # ---- runtime: the base, the runtime libraries (exactly the packages listed
 # above, at the versions the binaries were linked against), the two binaries
 # and a non-root user. No compiler, no -dev packages, no apt lists.
@@ -71,7 +85,9 @@ COPY --from=build /out/bin/pocketd /out/bin/pocket /usr/local/bin/
 COPY LICENSE /usr/share/doc/pocketing/LICENSE
 # Numeric, so that Kubernetes' runAsNonRoot can verify it.
 USER 10001:10001
-EXPOSE 50051
+# 50051: gRPC (TLS with --tls-cert/--tls-key); 9090: Prometheus metrics
+# when run with --metrics-listen=0.0.0.0:9090 (compose and k8s do).
+EXPOSE 50051 9090
 HEALTHCHECK --interval=10s --timeout=5s --start-period=5s --retries=3 \
   CMD ["pocket", "health", "--server", "127.0.0.1:50051", "--timeout", "3"]
 ENTRYPOINT ["pocketd", "--listen", "0.0.0.0:50051"]

@@ -31,6 +31,15 @@
 #     embedded. "The same": the JSON lines are equal as JSON values (numbers
 #     exactly) once every "jobId" and the summary's "...Seconds" timings are
 #     removed. Then SIGTERM: pocketd must drain and exit 0.
+#  5. the image's server with TLS, a token and metrics: certificates and a
+#     token file made now with openssl (docker/make-dev-certs.sh, given to the
+#     image's user) and bind-mounted at /tmp in the server's own mount
+#     namespace; the ENTRYPOINT plus --tls-cert, --tls-key, --auth-tokens and
+#     --metrics-listen. The host's `pocket generate --server 127.0.0.1:50051
+#     --tls-ca ca.pem --token-file client.token` must give the host build's
+#     output again; without the token pocket must exit 1 with
+#     UNAUTHENTICATED, and in plaintext it must fail; /metrics (scraped in
+#     that network) must count the job and the refusal. Then SIGTERM, exit 0.
 #
 # Usage: docker/test-image.sh --pocket PATH_TO_HOST_POCKET
 # Environment:
@@ -79,11 +88,12 @@ skip() {
 
 # ---- can it run here?
 [[ "$(id -u)" == 0 ]] || skip "not root (debootstrap and chroot need root)"
-for tool in podman debootstrap chroot unshare nsenter ip tar; do
+for tool in podman debootstrap chroot unshare nsenter ip tar mount openssl; do
   command -v "$tool" >/dev/null || skip "$tool is not installed (scripts/install-deps.sh installs it)"
 done
 podman info >/dev/null 2>&1 || skip "podman is installed but does not work here: $(podman info 2>&1 | tail -n1)"
 unshare --net true 2>/dev/null || skip "unshare --net is not permitted here"
+unshare --net --mount true 2>/dev/null || skip "unshare --mount is not permitted here"
 
 start_all=$SECONDS
 timings=()
@@ -321,7 +331,9 @@ in_image_net "$host_pocket" generate --server "$address" --input "$EXAMPLE" "${E
 "$host_pocket" generate --input "$EXAMPLE" "${EXAMPLE_ARGS[@]}" --output "$work/host.jsonl" \
   >/dev/null 2>"$work/generate-host.log" ||
   { cat "$work/generate-host.log" >&2; fail "the host's embedded job failed"; }
-/usr/bin/python3 - "$work/image.jsonl" "$work/host.jsonl" <<'EOF' || fail "the image's output differs from the host build's"
+# same_output IMAGE_JSONL HOST_JSONL: the two job outputs are equal (see 4.).
+same_output() {
+  /usr/bin/python3 - "$1" "$2" <<'EOF'
 import json, sys
 
 def normalized(path):
@@ -353,20 +365,91 @@ if image != host:
     sys.exit(f"{len(image)} responses from the image, {len(host)} from the host")
 print(f"test-image.sh: job: {len(image)} responses ({levels} levels) equal to the host build's")
 EOF
+}
+same_output "$work/image.jsonl" "$work/host.jsonl" || fail "the image's output differs from the host build's"
 
-kill -TERM "$server_pid"
-status=0
-# Bounded: nothing runs, so the drain is quick; 60 s is far beyond --grace=30.
-for _ in $(seq 1 600); do
-  kill -0 "$server_pid" 2>/dev/null || break
-  sleep 0.1
-done
-kill -0 "$server_pid" 2>/dev/null && { cat "$server_log" >&2; fail "pocketd did not exit within 60 s of SIGTERM"; }
-wait "$server_pid" || status=$?
-server_pid=
-((status == 0)) || { cat "$server_log" >&2; fail "pocketd exited $status after SIGTERM, not 0"; }
-grep -q "draining" "$server_log" || fail "pocketd's log does not show the drain"
-log "server: SIGTERM: drained and exited 0"
+# stop_server: SIGTERM; pocketd must drain and exit 0.
+stop_server() {
+  kill -TERM "$server_pid"
+  local status=0
+  # Bounded: nothing runs, so the drain is quick; 60 s is far beyond --grace=30.
+  for _ in $(seq 1 600); do
+    kill -0 "$server_pid" 2>/dev/null || break
+    sleep 0.1
+  done
+  kill -0 "$server_pid" 2>/dev/null && { cat "$server_log" >&2; fail "pocketd did not exit within 60 s of SIGTERM"; }
+  wait "$server_pid" || status=$?
+  server_pid=
+  ((status == 0)) || { cat "$server_log" >&2; fail "pocketd exited $status after SIGTERM, not 0"; }
+  grep -q "draining" "$server_log" || fail "pocketd's log does not show the drain"
+  log "server: SIGTERM: drained and exited 0"
+}
+stop_server
 timed "server test" "$t"
+
+# ---- 5. the image's server with TLS, a token and metrics.
+t=$SECONDS
+[[ -d "$mnt/tmp" ]] || fail "the image has no /tmp to mount the certificates on"
+files=$work/tls
+/bin/sh docker/make-dev-certs.sh "$files" "$user" >/dev/null || fail "docker/make-dev-certs.sh failed"
+server_log=$work/pocketd-tls.log
+# As in 4., and in a mount namespace of its own, where $files is bound at the
+# image's /tmp (the image mount itself is read-only).
+tls_start_script='ip link set lo up || exit 97
+user=$1 mnt=$2 files=$3 nenv=$4
+shift 4
+mount --bind "$files" "$mnt/tmp" || exit 98
+exec env -i "${@:1:nenv}" chroot --userspec="$user" "$mnt" "${@:nenv+1}"'
+unshare --net --mount -- /bin/bash -c "$tls_start_script" _ "$user" "$mnt" "$files" "${#env[@]}" \
+  "${env[@]}" "${entrypoint[@]}" --workers=2 --tls-cert=/tmp/server.pem --tls-key=/tmp/server.key \
+  --auth-tokens=/tmp/tokens --metrics-listen=127.0.0.1:9090 --log-format=json 2>"$server_log" &
+server_pid=$!
+tls=(--server "$address" --tls-ca "$files/ca.pem")
+serving=0
+for _ in $(seq 1 100); do
+  kill -0 "$server_pid" 2>/dev/null || { cat "$server_log" >&2; fail "the image's pocketd with TLS exited at start"; }
+  if [[ -e "/proc/$server_pid/ns/net" ]] &&
+    in_image_net "$host_pocket" health "${tls[@]}" --timeout 1 >/dev/null 2>&1; then
+    serving=1
+    break
+  fi
+  sleep 0.2
+done
+((serving)) || { cat "$server_log" >&2; fail "the image's pocketd with TLS did not become SERVING in 20 s"; }
+log "server: the image's pocketd serves TLS with tokens on $address"
+
+in_image_net "$host_pocket" generate "${tls[@]}" --token-file "$files/client.token" --input "$EXAMPLE" \
+  "${EXAMPLE_ARGS[@]}" --output "$work/tls.jsonl" >/dev/null 2>"$work/generate-tls.log" ||
+  { cat "$work/generate-tls.log" "$server_log" >&2; fail "pocket generate --tls-ca --token-file failed"; }
+same_output "$work/tls.jsonl" "$work/host.jsonl" || fail "the image's output over TLS differs from the host build's"
+refused=0
+in_image_net "$host_pocket" info "${tls[@]}" --retries 0 >/dev/null 2>"$work/no-token.log" || refused=$?
+if ((refused != 1)) || ! grep -q UNAUTHENTICATED "$work/no-token.log"; then
+  cat "$work/no-token.log" >&2
+  fail "a call without the token was not refused with UNAUTHENTICATED (exit $refused)"
+fi
+if in_image_net "$host_pocket" info --server "$address" --token-file "$files/client.token" --retries 0 \
+  >/dev/null 2>&1; then
+  fail "the TLS server answered a plaintext call"
+fi
+log "server: TLS job with the token passes; no token: UNAUTHENTICATED; plaintext: refused"
+in_image_net /usr/bin/python3 - <<'EOF' || fail "the image's metrics do not count the job and the refusal"
+import urllib.request
+with urllib.request.urlopen("http://127.0.0.1:9090/metrics", timeout=10) as r:
+    text = r.read().decode()
+samples = dict(line.rsplit(" ", 1) for line in text.splitlines() if line and not line.startswith("#"))
+want = {'pocketing_jobs_total{outcome="completed"}': "1",
+        'pocketing_client_jobs_total{client="example",outcome="completed"}': "1",
+        'pocketing_refusals_total{reason="unauthenticated"}': "1"}
+for key, value in want.items():
+    if samples.get(key) != value:
+        raise SystemExit(f"{key} = {samples.get(key)}, want {value}")
+if float(samples["pocketing_streamed_bytes_total"]) <= 0:
+    raise SystemExit("no bytes streamed")
+print("test-image.sh: metrics: the job, the refusal and the bytes streamed are counted")
+EOF
+if grep -qF "$(tail -n1 "$files/client.token")" "$server_log"; then fail "pocketd's log holds the token"; fi
+stop_server
+timed "TLS server test" "$t"
 
 log "PASSED in $((SECONDS - start_all))s (${timings[*]})"

@@ -38,6 +38,8 @@ add_library(pocketing_service STATIC
   pocketing_server.cc
   pocketd_flags.cc
   metrics_http.cc
+  auth_services.cc
+  log_format.cc
 )
 target_link_libraries(pocketing_service PUBLIC pocketing_runner pocketing_auth gRPC::grpc++
   gRPC::grpc++_reflection spdlog::spdlog pocketing_civetweb Threads::Threads)

@@ -13,6 +13,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "civetweb.h"
+#include "core/toolpath.h"
 
 namespace pocketing::server {
 namespace {
@@ -87,6 +88,16 @@ std::string RenderMetrics(const PocketingServer& server) {
            {"client_limit", s.rejected_client_limit}}) {
     Sample(&out, "pocketing_refusals_total", absl::StrCat("reason=\"", reason, "\""), n);
   }
+  Family(&out, "pocketing_jobs_by_scheme_total", "counter", "Accepted jobs by solver scheme.");
+  for (size_t i = 0; i < s.accepted_by_scheme.size(); ++i) {
+    Sample(&out, "pocketing_jobs_by_scheme_total",
+           absl::StrCat("scheme=\"", SchemeName(static_cast<Scheme>(i)), "\""),
+           s.accepted_by_scheme[i]);
+  }
+  Family(&out, "pocketing_streamed_bytes_total", "counter",
+         "Serialized response messages written to clients, in bytes (gRPC's framing and "
+         "compression not counted).");
+  Sample(&out, "pocketing_streamed_bytes_total", "", s.bytes_streamed);
   Family(&out, "pocketing_jobs_running", "gauge", "Jobs running on the workers now.");
   Sample(&out, "pocketing_jobs_running", "", server.pool().running());
   Family(&out, "pocketing_jobs_queued", "gauge", "Jobs waiting for a worker now.");

@@ -20,7 +20,8 @@ struct mg_connection;
 namespace pocketing::server {
 
 // RenderMetrics returns the Prometheus text exposition (version 0.0.4) of
-// `server`: jobs by outcome, refusals by reason, running and queued jobs,
+// `server`: jobs by outcome and by scheme, bytes streamed, refusals by
+// reason, running and queued jobs,
 // workers and queue capacity, per-client job counts, and the process's
 // resident memory and threads.
 std::string RenderMetrics(const PocketingServer& server);

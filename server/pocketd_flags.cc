@@ -57,6 +57,8 @@ struct Flag {
   const char* value_name;
   std::string help;
   std::function<absl::Status(absl::string_view, PocketdFlags*)> set;
+  // boolean: `--name` alone means true (the next argument is not its value).
+  bool boolean = false;
 };
 
 std::vector<Flag> Flags() {
@@ -145,6 +147,15 @@ std::vector<Flag> Flags() {
          }
          return Bad("log-level", v, "one of trace, debug, info, warn, error, critical, off");
        }});
+  flags.push_back({"log-format", "text|json",
+                   "text: one readable line per event; json: one JSON object per line (time, "
+                   "level, and the job start and end lines' fields: job, client, label, grid, "
+                   "levels, timings, outcome). Default text",
+                   [](absl::string_view v, PocketdFlags* f) {
+                     if (v != "text" && v != "json") return Bad("log-format", v, "text or json");
+                     f->log_format = std::string(v);
+                     return absl::OkStatus();
+                   }});
   flags.push_back({"tls-cert", "FILE",
                    "serve TLS with this PEM certificate chain (with --tls-key); re-read when it "
                    "changes. Default: none (plaintext, with a warning unless the address is "
@@ -178,16 +189,28 @@ std::vector<Flag> Flags() {
                      if (s.ok()) f->server.tls_refresh_interval = std::chrono::seconds(seconds);
                      return s;
                    }});
-  flags.push_back({"auth-tokens", "FILE",
-                   "calls need `authorization: Bearer <token>` with a token of FILE, else "
-                   "UNAUTHENTICATED (health and reflection stay open). One `TOKEN NAME "
-                   "[max_running=N] [max_queued=N]` per line, # comments; re-read on SIGHUP. "
-                   "Default: none (every caller is let in)",
+  flags.push_back(
+      {"auth-tokens", "FILE",
+       "calls need `authorization: Bearer <token>` with a token of FILE, else "
+       "UNAUTHENTICATED (health and reflection stay open unless --auth-health). One `TOKEN NAME "
+       "[max_running=N] [max_queued=N]` per line, # comments; re-read on SIGHUP. "
+       "Default: none (every caller is let in)",
+       [](absl::string_view v, PocketdFlags* f) {
+         if (v.empty()) return Bad("auth-tokens", v, "a token file");
+         f->server.auth_tokens_file = std::string(v);
+         return absl::OkStatus();
+       }});
+  Flag auth_health{"auth-health", "true|false",
+                   "grpc.health.v1 and server reflection need a token too (UNAUTHENTICATED "
+                   "without one; needs --auth-tokens). `--auth-health` alone is true. Default "
+                   "false: they stay open, for probes",
                    [](absl::string_view v, PocketdFlags* f) {
-                     if (v.empty()) return Bad("auth-tokens", v, "a token file");
-                     f->server.auth_tokens_file = std::string(v);
+                     if (v != "true" && v != "false") return Bad("auth-health", v, "true or false");
+                     f->server.auth_health = v == "true";
                      return absl::OkStatus();
-                   }});
+                   }};
+  auth_health.boolean = true;
+  flags.push_back(std::move(auth_health));
   flags.push_back({"metrics-listen", "HOST:PORT",
                    "serve Prometheus metrics (GET /metrics, plain HTTP) on this address; port 0 "
                    "picks a free port (logged as \"metrics on\"). Default: none",
@@ -237,7 +260,9 @@ absl::StatusOr<PocketdFlags> ParsePocketdFlags(const std::vector<std::string>& a
     if (flag == nullptr) {
       return absl::InvalidArgumentError(absl::StrCat("unknown flag --", name, " (see --help)"));
     }
-    if (!has_value) {
+    if (!has_value && flag->boolean) {
+      value = "true";
+    } else if (!has_value) {
       if (i + 1 >= args.size()) {
         return absl::InvalidArgumentError(absl::StrCat("--", name, " needs a value"));
       }

@@ -17,13 +17,17 @@
 
 namespace pocketing::server {
 
-// PocketdFlags is a parsed command line.
+// PocketdFlags is a parsed command line. A boolean flag (--auth-health) is
+// `--name` (true) or `--name=true|false`; it never takes the next argument.
 struct PocketdFlags {
   ServerOptions server;
   // grace: how long a drain (SIGTERM, SIGINT) lets accepted jobs run.
   std::chrono::milliseconds grace{30000};
   // log_level: trace, debug, info, warn, error, critical or off.
   std::string log_level = "info";
+  // log_format: "text" (one readable line per event) or "json" (one JSON
+  // object per line: log_format.h).
+  std::string log_format = "text";
   // retain_march_mib: MiB of finished jobs' grid arrays kept mapped for
   // later jobs (RetainMarchMemory, core/fast_marcher.h); 0 keeps none.
   uint64_t retain_march_mib = 512;

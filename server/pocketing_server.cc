@@ -11,6 +11,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "grpcpp/ext/health_check_service_server_builder_option.h"
 #include "grpcpp/ext/proto_server_reflection_plugin.h"
 #include "grpcpp/health_check_service_interface.h"
 #include "grpcpp/security/server_credentials.h"
@@ -54,6 +55,10 @@ absl::Status CheckOptions(const ServerOptions& o) {
   if (!o.tls_client_ca_file.empty() && o.tls_cert_file.empty()) {
     return absl::InvalidArgumentError(
         "--tls-client-ca needs --tls-cert and --tls-key (mutual TLS is TLS)");
+  }
+  if (o.auth_health && o.auth_tokens_file.empty()) {
+    return absl::InvalidArgumentError(
+        "--auth-health needs --auth-tokens (the tokens health and reflection ask for)");
   }
   if (o.tls_refresh_interval.count() <= 0) {
     return absl::InvalidArgumentError("the TLS refresh interval must be > 0");
@@ -172,6 +177,19 @@ absl::StatusOr<std::unique_ptr<PocketingServer>> PocketingServer::Start(
   builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 10000);
   builder.SetMaxReceiveMessageSize(static_cast<int>(options.max_request_bytes));
   builder.RegisterService(s->service_.get());
+  if (options.auth_health) {
+    // In place of gRPC's open health service and reflection plugin.
+    s->auth_health_ = std::make_unique<AuthHealthService>(s->tokens_.get());
+    s->auth_reflection_ = std::make_unique<AuthReflectionService>(
+        s->tokens_.get(), std::vector<std::string>{v1::PocketingService::service_full_name(),
+                                                   grpc::health::v1::Health::service_full_name(),
+                                                   kReflectionService});
+    builder.SetOption(std::make_unique<grpc::HealthCheckServiceServerBuilderOption>(
+        s->auth_health_->Interface()));
+    builder.SetOption(std::make_unique<WithoutReflectionPlugin>());
+    builder.RegisterService(s->auth_health_.get());
+    builder.RegisterService(s->auth_reflection_.get());
+  }
   s->server_ = builder.BuildAndStart();
   if (s->server_ == nullptr || bound_port == 0) {
     return absl::UnavailableError(

@@ -18,6 +18,7 @@
 
 #include "absl/status/statusor.h"
 #include "grpcpp/grpcpp.h"
+#include "server/auth_services.h"
 #include "server/pocketing_service.h"
 #include "server/worker_pool.h"
 
@@ -74,6 +75,10 @@ struct ServerOptions {
   // auth_tokens_file: when not empty, calls need a bearer token from this
   // file (client_auth.h has the format); ReloadTokens re-reads it.
   std::string auth_tokens_file;
+  // auth_health (needs auth_tokens_file): grpc.health.v1 and server
+  // reflection need a token too (AuthHealthService, AuthReflectionService);
+  // without it they stay open, for probes.
+  bool auth_health = false;
 };
 
 // DrainReport says how a drain went.
@@ -135,6 +140,9 @@ class PocketingServer {
   std::unique_ptr<TokenStore> tokens_;
   std::unique_ptr<ClientLimiter> client_limiter_;
   std::unique_ptr<PocketingService> service_;
+  // With auth_health; declared before server_, which refers to them.
+  std::unique_ptr<AuthHealthService> auth_health_;
+  std::unique_ptr<AuthReflectionService> auth_reflection_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;
   std::string address_;

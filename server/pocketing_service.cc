@@ -14,8 +14,10 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "core/toolpath.h"
+#include "server/auth_services.h"
 #include "server/convert.h"
 #include "server/internal/tsan_annotations.h"
+#include "server/log_format.h"
 #include "server/rpc_status.h"
 #include "spdlog/spdlog.h"
 
@@ -25,6 +27,10 @@
 
 namespace pocketing::server {
 namespace {
+
+static_assert(static_cast<size_t>(Scheme::kExact) + 1 == kSchemeCount &&
+                  static_cast<size_t>(Scheme::kAxis) == 0,
+              "ServiceStats::accepted_by_scheme is indexed by Scheme");
 
 using Clock = std::chrono::steady_clock;
 using Response = v1::GenerateToolpathResponse;
@@ -110,6 +116,13 @@ std::string LogSafe(std::string_view label) {
   return out;
 }
 
+// LogLabel returns a label for a JSON log line: at most 64 bytes (JSON
+// escaping is JsonFields' business).
+std::string LogLabel(std::string_view label) {
+  if (label.size() <= 64) return std::string(label);
+  return std::string(label.substr(0, 64)) + "...";
+}
+
 }  // namespace
 
 // ToolpathReactor is one GenerateToolpath call: its validation on the
@@ -140,8 +153,18 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
     StatCounters& stats = service_->stats_;
     if (grpc::Status auth = service_->Authenticate(*context_, &client_); !auth.ok()) {
       ++stats.rejected_unauthenticated;
-      spdlog::info("job {} rejected status=UNAUTHENTICATED peer={}: {}", job_id_, context_->peer(),
-                   auth.error_message());
+      if (JsonLogs()) {
+        LogEvent(spdlog::level::info, JsonFields()
+                                          .Str("event", "job_rejected")
+                                          .Str("job", job_id_)
+                                          .Str("status", "UNAUTHENTICATED")
+                                          .Str("outcome", "unauthenticated")
+                                          .Str("peer", context_->peer())
+                                          .Str("message", auth.error_message()));
+      } else {
+        spdlog::info("job {} rejected status=UNAUTHENTICATED peer={}: {}", job_id_,
+                     context_->peer(), auth.error_message());
+      }
       EndJob(std::move(auth));
       return;
     }
@@ -152,8 +175,19 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
         ++stats.rejected_client_limit;
         service_->CountClient(client_.name, &ClientJobStats::client_limit);
         grpc::Status status = ClientLimit(in_server);
-        spdlog::info("job {} rejected status=RESOURCE_EXHAUSTED client={} peer={}: {}", job_id_,
-                     client_.name, context_->peer(), status.error_message());
+        if (JsonLogs()) {
+          LogEvent(spdlog::level::info, JsonFields()
+                                            .Str("event", "job_rejected")
+                                            .Str("job", job_id_)
+                                            .Str("status", "RESOURCE_EXHAUSTED")
+                                            .Str("outcome", "client_limit")
+                                            .Str("client", client_.name)
+                                            .Str("peer", context_->peer())
+                                            .Str("message", status.error_message()));
+        } else {
+          spdlog::info("job {} rejected status=RESOURCE_EXHAUSTED client={} peer={}: {}", job_id_,
+                       client_.name, context_->peer(), status.error_message());
+        }
         EndJob(std::move(status));
         return;
       }
@@ -199,6 +233,7 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
     if (!ok) SetStop(ClientGoneReason());
     std::unique_lock<std::mutex> lock(mu_);
     writing_ = false;
+    if (ok) service_->stats_.bytes_streamed.fetch_add(in_flight_bytes_);
     if (!ok) BreakLocked();
     Pump(lock);
   }
@@ -295,9 +330,26 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
       } else {
         ++stats.failed;
       }
-      spdlog::info("job {} rejected status={} client={} label=\"{}\" peer={}: {}", job_id_,
-                   StatusCodeName(status.error_code()), client_.name, LogSafe(label_),
-                   context_->peer(), status.error_message());
+      if (JsonLogs()) {
+        LogEvent(spdlog::level::info,
+                 JsonFields()
+                     .Str("event", "job_rejected")
+                     .Str("job", job_id_)
+                     .Str("status", StatusCodeName(status.error_code()))
+                     .Str("outcome", status.error_code() == grpc::StatusCode::INVALID_ARGUMENT
+                                         ? "invalid_argument"
+                                     : status.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED
+                                         ? "grid_too_large"
+                                         : "failed")
+                     .Str("client", client_.name)
+                     .Str("label", LogLabel(label_))
+                     .Str("peer", context_->peer())
+                     .Str("message", status.error_message()));
+      } else {
+        spdlog::info("job {} rejected status={} client={} label=\"{}\" peer={}: {}", job_id_,
+                     StatusCodeName(status.error_code()), client_.name, LogSafe(label_),
+                     context_->peer(), status.error_message());
+      }
       EndJob(status);
       Unref();
       return;
@@ -313,6 +365,7 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
     switch (service_->pool_->TrySubmit(this)) {
       case WorkerPool::SubmitResult::kAccepted: {
         ++stats.accepted;
+        ++stats.accepted_by_scheme[static_cast<size_t>(scheme_)];
         service_->CountClient(client_.name, &ClientJobStats::accepted);
         if (StopRequested()) {
           // The client left while the job was being queued (see OnCancel).
@@ -369,11 +422,26 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
     const double queue_seconds = SecondsBetween(submitted_, started_);
     service_->queue_wait_seconds_.Observe(queue_seconds);
     service_->grid_nodes_.Observe(static_cast<double>(grid_.node_count()));
-    spdlog::info(
-        "job {} start client={} label=\"{}\" peer={} grid={}x{} h={:.6g} nodes={} scheme={} "
-        "queue={:.3f}s",
-        job_id_, client_.name, LogSafe(label_), context_->peer(), grid_.width, grid_.height,
-        grid_.h, grid_.node_count(), SchemeName(scheme_), queue_seconds);
+    if (JsonLogs()) {
+      LogEvent(spdlog::level::info, JsonFields()
+                                        .Str("event", "job_start")
+                                        .Str("job", job_id_)
+                                        .Str("client", client_.name)
+                                        .Str("label", LogLabel(label_))
+                                        .Str("peer", context_->peer())
+                                        .Uint("grid_width", grid_.width)
+                                        .Uint("grid_height", grid_.height)
+                                        .Num("grid_resolution", grid_.h)
+                                        .Uint("grid_nodes", grid_.node_count())
+                                        .Str("scheme", SchemeName(scheme_))
+                                        .Num("queue_seconds", queue_seconds));
+    } else {
+      spdlog::info(
+          "job {} start client={} label=\"{}\" peer={} grid={}x{} h={:.6g} nodes={} scheme={} "
+          "queue={:.3f}s",
+          job_id_, client_.name, LogSafe(label_), context_->peer(), grid_.width, grid_.height,
+          grid_.h, grid_.node_count(), SchemeName(scheme_), queue_seconds);
+    }
     run_status_ = RunPreparedJob(
         *job_, queue_seconds, [this](Response&& event) { return Emit(std::move(event)); },
         [this] { return StopRequested(); }, &outcome_);
@@ -384,9 +452,35 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
     // client has read the last event.
     job_.reset();
     const grpc::Status status = FinalStatus(run_status_);
-    Count(status);
+    const char* outcome = Count(status);
     service_->job_seconds_.Observe(outcome_.run_seconds);
     const v1::JobSummary& s = outcome_.summary;
+    if (JsonLogs()) {
+      JsonFields fields;
+      fields.Str("event", "job_end")
+          .Str("job", job_id_)
+          .Str("status", StatusCodeName(status.error_code()))
+          .Str("outcome", outcome)
+          .Str("client", client_.name)
+          .Str("label", LogLabel(label_))
+          .Uint("grid_width", grid_.width)
+          .Uint("grid_height", grid_.height)
+          .Str("scheme", SchemeName(scheme_))
+          .Int("levels", outcome_.levels_emitted)
+          .Num("queue_seconds", SecondsBetween(submitted_, started_))
+          .Num("init_seconds", s.initialize_seconds())
+          .Num("march_seconds", s.march_seconds())
+          .Num("contour_seconds", s.contour_seconds())
+          .Num("run_seconds", outcome_.run_seconds);
+      if (s.has_machining()) {
+        fields.Int("passes", outcome_.passes_emitted)
+            .Num("residual_area", s.machining().coverage().residual_area());
+      }
+      if (!status.ok()) fields.Str("message", status.error_message());
+      LogEvent(spdlog::level::info, fields);
+      EndJob(status);
+      return;
+    }
     spdlog::info(
         "job {} end status={} client={} label=\"{}\" grid={}x{} levels={} queue={:.3f}s "
         "init={:.3f}s march={:.3f}s contour={:.3f}s run={:.3f}s{}{}{}",
@@ -405,10 +499,25 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
     job_.reset();
     SetStop(StopReason::kShutdown);  // no effect when the client already left
     const grpc::Status status = StoppedBeforeStart();
-    Count(status);
-    spdlog::info("job {} end status={} client={} label=\"{}\" grid={}x{} levels=0 never ran: {}",
-                 job_id_, StatusCodeName(status.error_code()), client_.name, LogSafe(label_),
-                 grid_.width, grid_.height, status.error_message());
+    const char* outcome = Count(status);
+    if (JsonLogs()) {
+      LogEvent(spdlog::level::info, JsonFields()
+                                        .Str("event", "job_end")
+                                        .Str("job", job_id_)
+                                        .Str("status", StatusCodeName(status.error_code()))
+                                        .Str("outcome", outcome)
+                                        .Str("client", client_.name)
+                                        .Str("label", LogLabel(label_))
+                                        .Uint("grid_width", grid_.width)
+                                        .Uint("grid_height", grid_.height)
+                                        .Str("scheme", SchemeName(scheme_))
+                                        .Int("levels", 0)
+                                        .Str("message", status.error_message()));
+    } else {
+      spdlog::info("job {} end status={} client={} label=\"{}\" grid={}x{} levels=0 never ran: {}",
+                   job_id_, StatusCodeName(status.error_code()), client_.name, LogSafe(label_),
+                   grid_.width, grid_.height, status.error_message());
+    }
     EndJob(status);
   }
 
@@ -577,6 +686,7 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
     }
     if (!broken_ && !pending_.empty()) {
       in_flight_ = std::move(pending_.front());
+      in_flight_bytes_ = in_flight_.Length();
       pending_.pop_front();
       writing_ = true;
       space_.notify_all();
@@ -623,31 +733,34 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
     return grpc::Status(grpc::StatusCode::CANCELLED, "cancelled by the client");
   }
 
-  void Count(const grpc::Status& status) {
+  // Count counts an accepted job's end and returns its outcome's name (the
+  // label of pocketing_jobs_total).
+  const char* Count(const grpc::Status& status) {
     StatCounters& stats = service_->stats_;
     if (status.ok()) {
       ++stats.completed;
       service_->CountClient(client_.name, &ClientJobStats::completed);
-      return;
+      return "completed";
     }
     switch (status.error_code()) {
       case grpc::StatusCode::CANCELLED:
         ++stats.client_cancelled;
-        return;
+        return "client_cancelled";
       case grpc::StatusCode::DEADLINE_EXCEEDED:
         ++stats.deadline_exceeded;
-        return;
+        return "deadline_exceeded";
       case grpc::StatusCode::UNAVAILABLE:
         ++stats.shutdown_cancelled;
-        return;
+        return "shutdown_cancelled";
       default:
         break;
     }
     if (stop_reason() == StopReason::kClientStalled) {
       ++stats.client_stalled;
-    } else {
-      ++stats.failed;
+      return "client_stalled";
     }
+    ++stats.failed;
+    return "failed";
   }
 
   PocketingService* const service_;
@@ -682,6 +795,7 @@ class PocketingService::ToolpathReactor final : public grpc::ServerWriteReactor<
   std::condition_variable space_;         // pending_ shrank, or the stream broke, or stop
   std::deque<grpc::ByteBuffer> pending_;  // serialized events not yet handed to gRPC
   grpc::ByteBuffer in_flight_;            // the event being written
+  size_t in_flight_bytes_ = 0;            // its serialized size
   bool writing_ = false;
   bool first_level_seen_ = false;  // the first level's time was observed
   bool broken_ = false;            // cancelled or a write failed: write nothing more
@@ -709,26 +823,7 @@ grpc::Status PocketingService::Authenticate(const grpc::CallbackServerContext& c
                                             ClientIdentity* client) const {
   client->name = "-";
   if (options_.tokens == nullptr) return grpc::Status::OK;
-  const auto& metadata = context.client_metadata();
-  const auto it = metadata.find("authorization");
-  if (it == metadata.end()) {
-    return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
-                        "this server needs a token: send `authorization: Bearer <token>` "
-                        "metadata");
-  }
-  const std::optional<std::string> token =
-      ParseBearer(absl::string_view(it->second.data(), it->second.size()));
-  if (!token.has_value()) {
-    return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
-                        "the authorization metadata is not `Bearer <token>`");
-  }
-  std::optional<ClientIdentity> found = options_.tokens->Lookup(*token);
-  if (!found.has_value()) {
-    return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
-                        "the token is not valid (unknown or revoked)");
-  }
-  *client = std::move(*found);
-  return grpc::Status::OK;
+  return AuthenticateMetadata(context.client_metadata(), *options_.tokens, client);
 }
 
 grpc::ServerUnaryReactor* PocketingService::GetServerInfo(grpc::CallbackServerContext* context,
@@ -738,8 +833,17 @@ grpc::ServerUnaryReactor* PocketingService::GetServerInfo(grpc::CallbackServerCo
   ClientIdentity client;
   if (grpc::Status auth = Authenticate(*context, &client); !auth.ok()) {
     stats_.rejected_unauthenticated.fetch_add(1);
-    spdlog::info("GetServerInfo rejected status=UNAUTHENTICATED peer={}: {}", context->peer(),
-                 auth.error_message());
+    if (JsonLogs()) {
+      LogEvent(spdlog::level::info, JsonFields()
+                                        .Str("event", "call_rejected")
+                                        .Str("method", "GetServerInfo")
+                                        .Str("status", "UNAUTHENTICATED")
+                                        .Str("peer", context->peer())
+                                        .Str("message", auth.error_message()));
+    } else {
+      spdlog::info("GetServerInfo rejected status=UNAUTHENTICATED peer={}: {}", context->peer(),
+                   auth.error_message());
+    }
     reactor->Finish(auth);
     return reactor;
   }
@@ -810,6 +914,10 @@ ServiceStats PocketingService::stats() const {
   s.rejected_draining = stats_.rejected_draining.load();
   s.rejected_unauthenticated = stats_.rejected_unauthenticated.load();
   s.rejected_client_limit = stats_.rejected_client_limit.load();
+  s.bytes_streamed = stats_.bytes_streamed.load();
+  for (size_t i = 0; i < s.accepted_by_scheme.size(); ++i) {
+    s.accepted_by_scheme[i] = stats_.accepted_by_scheme[i].load();
+  }
   return s;
 }
 

@@ -17,11 +17,14 @@
 // next job.
 //
 // Logging (spdlog, the default logger): one line when a job starts running and
-// one when it ends, with id, label, grid, levels, timings and status.
+// one when it ends, with id, client, label, grid, levels, timings and status
+// (as text, or as JSON objects with --log-format json: log_format.h). Never
+// the request body nor a token.
 
 #ifndef POCKETING_SERVER_POCKETING_SERVICE_H_
 #define POCKETING_SERVER_POCKETING_SERVICE_H_
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -38,6 +41,9 @@
 #include "server/worker_pool.h"
 
 namespace pocketing::server {
+
+// kSchemeCount is the number of solver schemes (core's Scheme values).
+inline constexpr size_t kSchemeCount = 3;
 
 // kDefaultMaxUnsentLevels is how many events may wait unsent per call before
 // the worker waits for the client.
@@ -79,6 +85,12 @@ struct ServiceStats {
   uint64_t rejected_draining = 0;         // UNAVAILABLE: draining
   uint64_t rejected_unauthenticated = 0;  // UNAUTHENTICATED: no or a wrong token
   uint64_t rejected_client_limit = 0;     // RESOURCE_EXHAUSTED: the client's limit
+  // bytes_streamed: serialized response messages written to clients (the
+  // events gRPC reported sent; without gRPC's 5-byte message framing).
+  uint64_t bytes_streamed = 0;
+  // accepted_by_scheme: accepted jobs by solver scheme, indexed by
+  // static_cast<size_t>(Scheme) (axis, multi_stencil, exact).
+  std::array<uint64_t, kSchemeCount> accepted_by_scheme{};
 };
 
 // ClientJobStats counts one token client's jobs.
@@ -144,7 +156,8 @@ class PocketingService final
     std::atomic<uint64_t> accepted{0}, completed{0}, client_cancelled{0}, deadline_exceeded{0},
         client_stalled{0}, shutdown_cancelled{0}, failed{0}, rejected_invalid{0},
         rejected_too_large{0}, rejected_queue_full{0}, rejected_draining{0},
-        rejected_unauthenticated{0}, rejected_client_limit{0};
+        rejected_unauthenticated{0}, rejected_client_limit{0}, bytes_streamed{0};
+    std::array<std::atomic<uint64_t>, kSchemeCount> accepted_by_scheme{};
   };
 
   // Authenticate checks the call's bearer token when options_.tokens is

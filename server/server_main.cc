@@ -18,6 +18,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/fast_marcher.h"
+#include "server/log_format.h"
 #include "server/metrics_http.h"
 #include "server/pocketd_flags.h"
 #include "server/pocketing_server.h"
@@ -91,6 +92,9 @@ int main(int argc, char** argv) {
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e%z %L pocketd] %v");
   spdlog::set_level(spdlog::level::from_str(flags->log_level));
   spdlog::flush_on(spdlog::level::info);
+  if (flags->log_format == "json") {
+    pocketing::server::SetLogFormat(pocketing::server::LogFormat::kJson);
+  }
 
   // The stop signals and SIGHUP are blocked in every thread (the threads
   // gRPC and the pools start inherit the mask) and the main thread takes
@@ -133,8 +137,9 @@ int main(int argc, char** argv) {
         s.address());
   }
   if (!flags->server.auth_tokens_file.empty()) {
-    spdlog::info("calls need a bearer token from {} (SIGHUP re-reads it)",
-                 flags->server.auth_tokens_file);
+    spdlog::info("calls need a bearer token from {} (SIGHUP re-reads it); health and reflection {}",
+                 flags->server.auth_tokens_file,
+                 flags->server.auth_health ? "need one too" : "stay open");
   }
   std::unique_ptr<pocketing::server::MetricsServer> metrics;
   if (!flags->metrics_listen.empty()) {

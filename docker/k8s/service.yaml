@@ -6,6 +6,8 @@
 # connection would pin every job to one pod.) Alternatively, put an L7 gRPC
 # proxy in front (Envoy, Linkerd, Istio, or an ingress controller with gRPC
 # support) and let it balance per call; then clients dial one address.
+# The metrics port is here for a ServiceMonitor or a service scrape job; the
+# pod annotations (deployment.yaml) serve Prometheus' pod discovery.
 apiVersion: v1
 kind: Service
 metadata:
@@ -22,4 +24,8 @@ spec:
       port: 50051
       targetPort: grpc
       protocol: TCP
-      appProtocol: kubernetes.io/h2c
+    - name: metrics
+      port: 9090
+      targetPort: metrics
+      protocol: TCP
+      appProtocol: http

@@ -7,4 +7,5 @@ add_test(NAME deploy_manifests_test
   COMMAND ${POCKETING_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/manifests_test.py
     --pocketd $<TARGET_FILE:pocketd> --pocket $<TARGET_FILE:pocket>
     --source-dir ${PROJECT_SOURCE_DIR})
-set_tests_properties(deploy_manifests_test PROPERTIES TIMEOUT 300)
+set_tests_properties(deploy_manifests_test PROPERTIES LABELS deploy TIMEOUT 300)
+pocketing_test_needs(LABELS deploy TARGETS pocketd pocket)

@@ -3,6 +3,16 @@
 """manifests_test: docker/Dockerfile, docker/compose.yaml and docker/k8s/ agree
 with each other and with pocketd.
 
+Security and observability (issue 25): every file a pocketd flag or a probe
+names (--tls-cert, --tls-key, --tls-client-ca, --auth-tokens, --tls-ca) lies
+in a mounted volume (k8s: a Secret volume listing that key), every port
+pocketd listens on (gRPC, --metrics-listen) is declared (containerPort,
+EXPOSE, compose ports, the scrape annotations, the NetworkPolicy, which
+admits exactly those). Then it is run: docker/make-dev-certs.sh makes the
+files, pocketd runs with the manifests' arguments mapped onto them, the
+probes and the compose example job run against it over TLS with the token,
+a call without the token is refused, and /metrics is scraped.
+
 Everything pocketd-specific comes from the binaries under test, not from a
 second copy here: the flags and their defaults from `pocketd --help`, the
 validity of the manifests' arguments from pocketd's own parser (`pocketd ARGS
@@ -15,6 +25,8 @@ Usage: manifests_test.py --pocketd PATH --pocket PATH --source-dir REPO
 
 import argparse
 import json
+import shutil
+import urllib.request
 import os
 import re
 import shlex
@@ -39,6 +51,10 @@ MEASURED_EXACT_BYTES_PER_NODE = 18
 # Requests waiting for a validation thread (ServerOptions::validation_queue,
 # not a flag): each may hold up to --max-request-bytes.
 VALIDATION_QUEUE = 64
+
+
+# The flags that name a file pocketd reads.
+PATH_FLAGS = ("tls-cert", "tls-key", "tls-client-ca", "auth-tokens")
 
 
 def read(path):
@@ -110,6 +126,17 @@ class Dockerfile:
         text = read(path).replace("\\\n", " ")
         lines = [l.strip() for l in text.splitlines() if l.strip() and not l.lstrip().startswith("#")]
         self.froms = [l.split()[1] for l in lines if l.upper().startswith("FROM ")]
+        # Stage name -> its instructions.
+        self.stages = {}
+        name = None
+        for l in lines:
+            if l.upper().startswith("FROM "):
+                words = l.split()
+                name = words[3] if len(words) >= 4 and words[2].upper() == "AS" else None
+                if name:
+                    self.stages[name] = []
+            elif name:
+                self.stages[name].append(l)
         self.global_args = {}
         for l in lines:
             if l.upper().startswith("FROM "):
@@ -128,19 +155,70 @@ class Dockerfile:
         self.healthcheck = json.loads(hc[hc.index("CMD") + 3:])
 
 
+def remap(args, mapping):
+    """`args` with every path under a mapping key (a mount target) moved to
+    its value (a directory here): "/certs/x", "--f=/certs/x"."""
+    out = []
+    for a in args:
+        for target, source in mapping.items():
+            if a.startswith(target + "/"):
+                a = source + a[len(target):]
+            a = a.replace("=" + target + "/", "=" + source + "/")
+        out.append(a)
+    return out
+
+
+def under(path, mounts):
+    """The mount target (of `mounts`) that holds `path`, or None."""
+    for target in mounts:
+        if path.startswith(target.rstrip("/") + "/"):
+            return target
+    return None
+
+
+def make_dev_certs(directory):
+    """docker/make-dev-certs.sh DIR (what compose's certs service runs)."""
+    out = run(["/bin/sh", os.path.join(ARGS.source_dir, "docker", "make-dev-certs.sh"), directory])
+    assert out.returncode == 0, out.stderr
+    for name in ("ca.pem", "server.pem", "server.key", "tokens", "client.token"):
+        assert os.path.getsize(os.path.join(directory, name)) > 0, name
+
+
+def scrape(port):
+    """GET /metrics -> {sample name with labels: value} (the text format's lines)."""
+    with urllib.request.urlopen(f"http://127.0.0.1:{port}/metrics", timeout=10) as r:
+        assert r.status == 200, r.status
+        text = r.read().decode()
+    samples = {}
+    for line in text.splitlines():
+        if line and not line.startswith("#"):
+            name, value = line.rsplit(" ", 1)
+            samples[name] = float(value)
+    return samples
+
+
 class PocketdProcess:
-    """pocketd with the given arguments on a free loopback port."""
+    """pocketd with the given arguments on a free loopback port (and, when
+    they have --metrics-listen, its metrics on another)."""
 
     def __init__(self, args):
         self.dir = tempfile.TemporaryDirectory()
         port_file = os.path.join(self.dir.name, "port")
         self.log = open(os.path.join(self.dir.name, "log"), "w+")
+        self.metrics_port = None
+        metrics = any(a.startswith("--metrics-listen") for a in args)
+        args = [("--metrics-listen=127.0.0.1:0" if a.startswith("--metrics-listen") else a) for a in args]
         self.proc = subprocess.Popen(
             [ARGS.pocketd] + args + ["--listen=127.0.0.1:0", f"--port-file={port_file}"],
             stdout=self.log, stderr=self.log)
         for _ in range(200):  # 20 s at most
             if os.path.exists(port_file):
                 self.address = "127.0.0.1:" + read(port_file).strip()
+                self.port = int(self.address.rsplit(":", 1)[1])
+                if metrics:
+                    m = re.search(r"metrics on http://127\.0\.0\.1:(\d+)/metrics", read(self.log.name))
+                    assert m, read(self.log.name)
+                    self.metrics_port = int(m.group(1))
                 return
             if self.proc.poll() is not None:
                 break
@@ -183,6 +261,11 @@ class ManifestsTest(unittest.TestCase):
         cls.container = cls.pod["containers"][0]
         cls.port = int(cls.dockerfile.entrypoint[cls.dockerfile.entrypoint.index("--listen") + 1]
                        .rsplit(":", 1)[1])
+        cls.policy = cls.only("NetworkPolicy")
+        cls.args = flag_values(cls.container["args"])
+        cls.metrics_port = int(cls.args["metrics-listen"].rsplit(":", 1)[1])
+        cls.mounts = {m["mountPath"]: m for m in cls.container.get("volumeMounts", [])}
+        cls.volumes = {v["name"]: v for v in cls.pod.get("volumes", [])}
 
     @classmethod
     def only(cls, kind):
@@ -218,6 +301,10 @@ class ManifestsTest(unittest.TestCase):
         self.assert_pocketd_accepts(d.entrypoint[1:])
         self.assertEqual(d.entrypoint[1:], ["--listen", f"0.0.0.0:{self.port}"])
         self.assertIn(str(self.port), [p.split("/")[0] for p in d.expose])
+        self.assertIn(str(self.metrics_port), [p.split("/")[0] for p in d.expose])
+        # The certs stage compose builds runs the certificate script.
+        self.assertIn("certs", d.stages)
+        self.assertIn("make-dev-certs.sh", " ".join(d.stages["certs"]))
         uid = d.user.split(":")[0]
         self.assertTrue(uid.isdigit() and int(uid) != 0, f"USER {d.user}")
         self.assertEqual(d.healthcheck[:2], ["pocket", "health"])
@@ -228,7 +315,7 @@ class ManifestsTest(unittest.TestCase):
     def test_k8s_documents_parse_and_are_complete(self):
         kinds = sorted(k for k, _ in self.docs)
         self.assertEqual(kinds, ["Deployment", "HorizontalPodAutoscaler", "Kustomization",
-                                 "Service"])
+                                 "NetworkPolicy", "Service"])
         for (kind, name), (file, doc) in self.docs.items():
             self.assertIn("apiVersion", doc, file)
             if kind != "Kustomization":
@@ -247,35 +334,135 @@ class ManifestsTest(unittest.TestCase):
         # The probes use the image's ENTRYPOINT address; the args must not move it.
         self.assertNotIn("listen", flag_values(self.container["args"]))
 
+    def probe_command(self, probe):
+        """The exec probe's command: `pocket health` over TLS to the pod's own port."""
+        command = self.container[probe]["exec"]["command"]
+        self.assertEqual(command[:2], ["pocket", "health"], probe)
+        values = flag_values(command[2:])
+        self.assertEqual(values["server"], f"127.0.0.1:{self.port}", probe)
+        self.assertIn("tls-ca", values, f"{probe}: pocketd serves TLS")
+        self.assertLess(float(values["timeout"]), self.container[probe]["timeoutSeconds"], probe)
+        return command
+
+    def secret_file(self, path):
+        """The (secret name, key) a mounted path comes from; fails when no
+        Secret volume mount lists it."""
+        target = under(path, self.mounts)
+        self.assertIsNotNone(target, f"{path} is in no volumeMount")
+        mount = self.mounts[target]
+        self.assertTrue(mount.get("readOnly"), target)
+        volume = self.volumes[mount["name"]]
+        secret = volume["secret"]
+        relative = path[len(target.rstrip("/")) + 1:]
+        keys = {item["path"]: item["key"] for item in secret["items"]}
+        self.assertIn(relative, keys, f"{path}: the Secret volume {mount['name']} lists no {relative}")
+        # Readable by the pod's group only (fsGroup), not by others.
+        self.assertEqual(secret["defaultMode"] & 0o007, 0, oct(secret["defaultMode"]))
+        self.assertEqual(self.pod["securityContext"]["fsGroup"], self.pod["securityContext"]["runAsGroup"])
+        return secret["secretName"], keys[relative]
+
     def test_ports_and_probes_agree(self):
         ports = self.container["ports"]
-        self.assertEqual([p["containerPort"] for p in ports], [self.port])
-        port_name = ports[0]["name"]
+        self.assertEqual(sorted(p["containerPort"] for p in ports), sorted([self.port, self.metrics_port]))
+        by_name = {p["name"]: p["containerPort"] for p in ports}
+        self.assertEqual(by_name["grpc"], self.port)
+        self.assertEqual(by_name["metrics"], self.metrics_port)
         for probe in ("readinessProbe", "livenessProbe"):
-            grpc_probe = self.container[probe]["grpc"]
-            self.assertEqual(grpc_probe["port"], self.port, probe)
+            self.probe_command(probe)
         svc = self.service["spec"]
         self.assertEqual(svc["clusterIP"], "None")  # headless
         self.assertEqual(svc["selector"], self.deployment["spec"]["selector"]["matchLabels"])
         labels = self.deployment["spec"]["template"]["metadata"]["labels"]
         for k, v in svc["selector"].items():
             self.assertEqual(labels.get(k), v)
-        self.assertEqual([p["port"] for p in svc["ports"]], [self.port])
-        self.assertIn(svc["ports"][0]["targetPort"], (port_name, self.port))
+        self.assertEqual(sorted(p["port"] for p in svc["ports"]), sorted([self.port, self.metrics_port]))
+        for p in svc["ports"]:
+            target = p["targetPort"]
+            self.assertEqual(by_name.get(target, target), p["port"], p)
+
+    def test_metrics_port_and_scrape_annotations(self):
+        self.assertEqual(self.args["metrics-listen"], f"0.0.0.0:{self.metrics_port}")
+        annotations = self.deployment["spec"]["template"]["metadata"]["annotations"]
+        self.assertEqual(annotations["prometheus.io/scrape"], "true")
+        self.assertEqual(int(annotations["prometheus.io/port"]), self.metrics_port)
+        self.assertEqual(annotations["prometheus.io/path"], "/metrics")
+
+    def test_tls_and_tokens_come_from_secrets(self):
+        secrets = {}
+        for flag in ("tls-cert", "tls-key", "auth-tokens"):
+            self.assertIn(flag, self.args, f"the Deployment runs pocketd without --{flag}")
+        for flag in PATH_FLAGS:
+            if flag in self.args:
+                secrets[flag] = self.secret_file(self.args[flag])
+        for probe in ("readinessProbe", "livenessProbe"):
+            secrets[probe] = self.secret_file(flag_values(self.probe_command(probe)[2:])["tls-ca"])
+        # The certificate, its key and the CA the probes trust from one Secret,
+        # the tokens from another.
+        self.assertEqual(secrets["tls-cert"][0], secrets["tls-key"][0])
+        self.assertEqual(secrets["readinessProbe"][0], secrets["tls-cert"][0])
+        self.assertNotEqual(secrets["auth-tokens"][0], secrets["tls-cert"][0])
+        self.assertEqual(secrets["tls-cert"][1], "tls.crt")
+        self.assertEqual(secrets["tls-key"][1], "tls.key")
+        # Health stays open to the probes.
+        self.assertNotIn("auth-health", self.args)
+
+    def test_network_policy_admits_only_grpc_and_metrics(self):
+        spec = self.policy["spec"]
+        self.assertEqual(spec["podSelector"]["matchLabels"],
+                         self.deployment["spec"]["selector"]["matchLabels"])
+        self.assertEqual(spec["policyTypes"], ["Ingress"])
+        by_name = {p["name"]: p["containerPort"] for p in self.container["ports"]}
+        admitted = []
+        for rule in spec["ingress"]:
+            self.assertIn("ports", rule, "a rule without ports admits every port")
+            for p in rule["ports"]:
+                self.assertEqual(p.get("protocol", "TCP"), "TCP")
+                self.assertNotIn("endPort", p)
+                admitted.append(by_name.get(p["port"], p["port"]))
+        self.assertEqual(sorted(admitted), sorted([self.port, self.metrics_port]))
+
+    def k8s_files(self, tmp):
+        """The Secrets' files made here (make-dev-certs.sh: its server
+        certificate names localhost, as the probes need), by mount target."""
+        made = os.path.join(tmp, "made")
+        make_dev_certs(made)
+        source = {"tls.crt": "server.pem", "tls.key": "server.key", "ca.crt": "ca.pem", "tokens": "tokens"}
+        mapping = {}
+        for target, mount in self.mounts.items():
+            directory = os.path.join(tmp, mount["name"])
+            os.makedirs(directory)
+            for item in self.volumes[mount["name"]]["secret"]["items"]:
+                shutil.copy(os.path.join(made, source[item["key"]]), os.path.join(directory, item["path"]))
+            mapping[target] = directory
+        return made, mapping
 
     def test_probes_ask_services_pocketd_serves(self):
-        server = PocketdProcess(self.container["args"])
-        try:
-            for probe in ("readinessProbe", "livenessProbe"):
-                service = self.container[probe]["grpc"].get("service", "")
-                out = run([ARGS.pocket, "health", "--server", server.address, "--service", service,
-                           "--timeout", "10"])
-                self.assertEqual(out.returncode, 0, f"{probe} service '{service}': {out.stderr}")
-            unknown = run([ARGS.pocket, "health", "--server", server.address, "--service",
-                           "no.such.Service", "--timeout", "10"])
-            self.assertNotEqual(unknown.returncode, 0)
-        finally:
-            self.assertEqual(server.stop(), 0)
+        with tempfile.TemporaryDirectory() as tmp:
+            made, mapping = self.k8s_files(tmp)
+            server = PocketdProcess(remap(self.container["args"], mapping))
+            try:
+                for probe in ("readinessProbe", "livenessProbe"):
+                    command = remap(self.probe_command(probe), mapping)
+                    command[command.index("--server") + 1] = server.address
+                    out = run([ARGS.pocket] + command[1:])
+                    self.assertEqual(out.returncode, 0, f"{probe} {command}: {out.stderr}")
+                    unknown = command + ["--service", "no.such.Service"]
+                    self.assertNotEqual(run([ARGS.pocket] + unknown[1:]).returncode, 0)
+                tls = ["--server", server.address, "--tls-ca", os.path.join(made, "ca.pem"),
+                       "--tls-server-name", "localhost", "--retries", "0"]
+                refused = run([ARGS.pocket, "info"] + tls)
+                self.assertEqual(refused.returncode, 1, refused.stderr)
+                self.assertIn("UNAUTHENTICATED", refused.stderr)
+                info = run([ARGS.pocket, "info", "--token-file", os.path.join(made, "client.token")] + tls)
+                self.assertEqual(info.returncode, 0, info.stderr)
+                plain = run([ARGS.pocket, "info", "--server", server.address, "--retries", "0",
+                             "--token-file", os.path.join(made, "client.token")])
+                self.assertNotEqual(plain.returncode, 0, "pocketd answered plaintext")
+                m = scrape(server.metrics_port)
+                self.assertEqual(m['pocketing_refusals_total{reason="unauthenticated"}'], 1)
+                self.assertIn("pocketing_streamed_bytes_total", m)
+            finally:
+                self.assertEqual(server.stop(), 0)
 
     def test_termination_grace_covers_prestop_and_drain(self):
         grace = float(self.effective(self.container["args"], "grace"))
@@ -318,6 +505,14 @@ class ManifestsTest(unittest.TestCase):
 
     # -- compose
 
+    def compose_mounts(self, service):
+        """A compose service's volume targets -> (source, read-only)."""
+        mounts = {}
+        for volume in self.compose["services"][service].get("volumes", []):
+            parts = volume.split(":")
+            mounts[parts[1]] = (parts[0], parts[2:] == ["ro"])
+        return mounts
+
     def test_compose_server_and_healthcheck(self):
         server = self.compose["services"]["pocketd"]
         self.assert_pocketd_accepts(server["command"])
@@ -330,10 +525,51 @@ class ManifestsTest(unittest.TestCase):
         self.assertGreater(parse_seconds(server["stop_grace_period"]), grace + 5)
         self.assertIn(f":{self.port}", " ".join(server["ports"]))
 
+    def test_compose_files_are_mounted_and_ports_published(self):
+        services = self.compose["services"]
+        server = services["pocketd"]
+        values = flag_values(server["command"])
+        mounts = self.compose_mounts("pocketd")
+        for flag in ("tls-cert", "tls-key", "auth-tokens"):
+            self.assertIn(flag, values, f"compose runs pocketd without --{flag}")
+        paths = [values[f] for f in PATH_FLAGS if f in values]
+        paths.append(flag_values(server["healthcheck"]["test"][3:])["tls-ca"])
+        example = flag_values(services["example"]["command"][1:])
+        for flag in ("tls-ca", "token-file"):
+            self.assertIn(flag, example, f"the example job has no --{flag}")
+        for path in paths:
+            target = under(path, mounts)
+            self.assertIsNotNone(target, f"{path} is in no volume of pocketd")
+            self.assertTrue(mounts[target][1], f"{target} is not read-only")
+        example_mounts = self.compose_mounts("example")
+        for flag in ("tls-ca", "token-file"):
+            target = under(example[flag], example_mounts)
+            self.assertIsNotNone(target, f"{example[flag]} is in no volume of example")
+            self.assertEqual(example_mounts[target][0], mounts[under(paths[0], mounts)][0])
+        # The certs service writes that volume (a named one: nothing in the tree).
+        certs = services["certs"]
+        volume = mounts[under(paths[0], mounts)][0]
+        self.assertIn(volume, self.compose["volumes"])
+        certs_mounts = self.compose_mounts("certs")
+        self.assertEqual([t for t, (src, ro) in certs_mounts.items() if src == volume and not ro],
+                         [certs["command"][0]])
+        self.assertEqual(certs["build"]["target"], "certs")
+        self.assertEqual(server["depends_on"]["certs"]["condition"], "service_completed_successfully")
+        # Every listening port published, on loopback.
+        published = {}
+        for p in server["ports"]:
+            host_ip, host_port, container_port = p.split(":")
+            self.assertEqual(host_ip, "127.0.0.1")
+            published[int(container_port)] = int(host_port)
+        metrics = int(values["metrics-listen"].rsplit(":", 1)[1])
+        self.assertEqual(values["metrics-listen"], f"0.0.0.0:{metrics}")
+        self.assertEqual(sorted(published), sorted([self.port, metrics]))
+        self.assertIn(str(metrics), [p.split("/")[0] for p in self.dockerfile.expose])
+
     def test_compose_example_job_writes_its_outputs(self):
-        """The example service's command, run by the host's pocket against a
-        pocketd started with the compose server's arguments, with its volumes
-        mapped to folders here."""
+        """The certs service's script, then the example service's command, run
+        by the host's pocket against a pocketd started with the compose
+        server's arguments, with their volumes mapped to folders here."""
         server_service = self.compose["services"]["pocketd"]
         example = self.compose["services"]["example"]
         self.assertEqual(example["entrypoint"], ["pocket"])
@@ -341,25 +577,53 @@ class ManifestsTest(unittest.TestCase):
         self.assertEqual(example["image"], server_service["image"])
         compose_dir = os.path.join(ARGS.source_dir, "docker")
         with tempfile.TemporaryDirectory() as tmp:
+            named = {}
+            for name in self.compose.get("volumes", {}):
+                named[name] = os.path.join(tmp, "volume-" + name)
+            certs_target = self.compose["services"]["certs"]["command"][0]
+            make_dev_certs(named[self.compose_mounts("certs")[certs_target][0]])
             mapping = {}
             for volume in example["volumes"]:
                 source, target = volume.split(":")[:2]
-                source = os.path.normpath(os.path.join(compose_dir, source))
+                if source in named:
+                    source = named[source]
+                else:
+                    source = os.path.normpath(os.path.join(compose_dir, source))
                 if source.endswith("/out") or source == os.path.join(compose_dir, "out"):
                     source = os.path.join(tmp, "out")  # never write into the tree
                     os.mkdir(source)
                 mapping[target] = source
-            command = list(example["command"])
-            server = PocketdProcess(server_service["command"])
+            server_mapping = {t: named[src] for t, (src, _) in self.compose_mounts("pocketd").items()}
+            command = remap(list(example["command"]), mapping)
+            server = PocketdProcess(remap(server_service["command"], server_mapping))
             try:
+                health = remap(server_service["healthcheck"]["test"][1:], server_mapping)
+                health[health.index("--server") + 1] = server.address
+                out = run([ARGS.pocket] + health[1:])
+                self.assertEqual(out.returncode, 0, f"healthcheck {health}: {out.stderr}")
                 for i, arg in enumerate(command):
                     if arg.startswith("--server="):
                         self.assertEqual(arg, f"--server=pocketd:{self.port}")
+                        # The certificate must name the service: dial it by that name.
                         command[i] = f"--server={server.address}"
-                    for target, source in mapping.items():
-                        command[i] = command[i].replace("=" + target + "/", "=" + source + "/")
+                        command.insert(i + 1, "--tls-server-name=pocketd")
+                        break
                 out = run([ARGS.pocket] + command)
                 self.assertEqual(out.returncode, 0, f"{shlex.join(command)}: {out.stderr}")
+                refused_out = os.path.join(tmp, "refused")
+                os.mkdir(refused_out)
+                no_token = [a.replace(mapping["/out"], refused_out) for a in command
+                            if not a.startswith("--token-file")] + ["--retries=0"]
+                refused = run([ARGS.pocket] + no_token)
+                self.assertEqual(refused.returncode, 1, refused.stderr)
+                self.assertIn("UNAUTHENTICATED", refused.stderr)
+                m = scrape(server.metrics_port)
+                self.assertEqual(m['pocketing_jobs_total{outcome="completed"}'], 1)
+                self.assertEqual(m['pocketing_client_jobs_total{client="example",outcome="completed"}'], 1)
+                self.assertEqual(m['pocketing_refusals_total{reason="unauthenticated"}'], 1)
+                self.assertGreater(m["pocketing_streamed_bytes_total"], 0)
+                log_lines = read(server.log.name).splitlines()
+                self.assertTrue(log_lines and all(json.loads(l) for l in log_lines), "not JSON lines")
             finally:
                 self.assertEqual(server.stop(), 0)
             outputs = sorted(os.listdir(os.path.join(tmp, "out")))

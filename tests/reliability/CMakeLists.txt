@@ -9,7 +9,7 @@ function(pocketing_reliability_test name)
   add_executable(${name} ${name}.cc)
   target_link_libraries(${name} PRIVATE pocketing_reliability_util pocketing_server_test_util
     pocketing_service pocketing_fixtures GTest::gtest_main ${ARGN})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS reliability TIMEOUT 300)
+  pocketing_gtest(${name} LABELS reliability TIMEOUT 300)
 endfunction()
 
 pocketing_reliability_test(bad_input_test)
@@ -31,4 +31,4 @@ add_dependencies(sigterm_load_test pocketd)
 # drawing's outcome and the place its message names. No server: the readers.
 add_executable(bad_drawing_test bad_drawing_test.cc)
 target_link_libraries(bad_drawing_test PRIVATE pocketing_client_io GTest::gtest_main)
-gtest_discover_tests(bad_drawing_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS reliability)
+pocketing_gtest(bad_drawing_test LABELS reliability)

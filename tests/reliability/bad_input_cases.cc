@@ -451,4 +451,51 @@ std::vector<BadInputCase> BadInputCases() {
   return cases;
 }
 
+std::string AuthTokenFile() {
+  return std::string("# the bad-input table's clients\n") + kAuthToken + " frontend\n" +
+         kAuthLimitedToken + " limited max_running=1 max_queued=0\n";
+}
+
+std::vector<AuthCase> AuthCases() {
+  const std::string token = kAuthToken;
+  std::string one_off = token;
+  one_off.back() = one_off.back() == 'f' ? 'e' : 'f';  // differs in the last byte only
+  const StatusCode kUnauthenticated = StatusCode::UNAUTHENTICATED;
+  return {
+      {"no_token", {}, false, kUnauthenticated, "needs a token"},
+      {"wrong_token",
+       {"Bearer wrong-token-0123456789abcdef"},
+       false,
+       kUnauthenticated,
+       "not valid"},
+      {"token_wrong_in_the_last_byte", {"Bearer " + one_off}, false, kUnauthenticated, "not valid"},
+      {"token_prefix",
+       {"Bearer " + token.substr(0, token.size() - 1)},
+       false,
+       kUnauthenticated,
+       "not valid"},
+      {"token_of_4_kib",
+       {"Bearer " + token + std::string(4096, 'x')},
+       false,
+       kUnauthenticated,
+       "not valid"},
+      {"header_without_scheme", {token}, false, kUnauthenticated, "not `Bearer <token>`"},
+      {"header_basic_scheme",
+       {"Basic ZnJvbnRlbmQ6c2VjcmV0"},
+       false,
+       kUnauthenticated,
+       "not `Bearer <token>`"},
+      {"header_bearer_without_token", {"Bearer"}, false, kUnauthenticated, "not `Bearer <token>`"},
+      {"header_bearer_and_spaces", {"Bearer    "}, false, kUnauthenticated, "not `Bearer <token>`"},
+      {"header_empty", {""}, false, kUnauthenticated, "not `Bearer <token>`"},
+      {"right_token", {"Bearer " + token}, false, StatusCode::OK, ""},
+      {"right_token_lower_case_scheme", {"bearer " + token}, false, StatusCode::OK, ""},
+      {"client_over_its_limit",
+       {std::string("Bearer ") + kAuthLimitedToken},
+       true,
+       StatusCode::RESOURCE_EXHAUSTED,
+       "CLIENT_LIMIT"},
+  };
+}
+
 }  // namespace pocketing::server::testing

@@ -42,6 +42,37 @@ struct BadInputCase {
   int levels = -1;
 };
 
+// AuthCase is one GenerateToolpath call (the valid base request) to a
+// server with --auth-tokens holding AuthTokenFile(), and the answer it must
+// get.
+struct AuthCase {
+  std::string name;
+  // authorization: the values of the call's `authorization` metadata, in
+  // order (empty: none sent).
+  std::vector<std::string> authorization;
+  // over_limit: sent while kAuthLimitedToken's client has its limit's worth
+  // of jobs in the server (the test holds them).
+  bool over_limit = false;
+  grpc::StatusCode code = grpc::StatusCode::OK;
+  // detail: UNAUTHENTICATED: a substring of the message (which must not
+  // hold any token of the file); RESOURCE_EXHAUSTED: the ErrorInfo reason.
+  std::string detail;
+};
+
+// kAuthToken is the token of client "frontend" (no limits) and
+// kAuthLimitedToken that of "limited" (max_running=1 max_queued=0).
+inline constexpr char kAuthToken[] = "frontend-token-0123456789abcdef";
+inline constexpr char kAuthLimitedToken[] = "limited-token-0123456789abcdef";
+
+// AuthTokenFile returns the text of the token file the auth cases run
+// against.
+std::string AuthTokenFile();
+
+// AuthCases returns the auth table: no token, wrong tokens, malformed
+// authorization headers, the right token (also with a lower-case scheme)
+// and a client over its limit.
+std::vector<AuthCase> AuthCases();
+
 // ValidBaseRequest is the valid request most cases break: the 40 x 30
 // rectangle [0, 40] x [0, 30] (four lines) with a circular island of radius
 // 3 about (20, 15) and a 5 x 5 square island [5, 10] x [5, 10] (four lines),

@@ -8,8 +8,13 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <set>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "server/pocketing_server.h"
 #include "server/rpc_status.h"
@@ -171,6 +176,102 @@ TEST(BadInputTest, CallWithoutARequestMessageIsInvalidArgument) {
   const StreamResult good =
       testing::RunStream(*stub, testing::ValidBaseRequest(), std::chrono::seconds(60));
   EXPECT_TRUE(good.status.ok()) << good.status.error_message();
+}
+
+// The auth table (bad_input_cases.h AuthCases) against one in-process
+// pocketd with --auth-tokens: each call gets its status, no message quotes a
+// token, and the server goes on serving the right token.
+TEST(BadInputTest, EveryAuthCaseGetsItsStatusAndTheServerStillServes) {
+  std::string dir = (std::filesystem::temp_directory_path() / "pocketing-badauth-XXXXXX").string();
+  ASSERT_NE(mkdtemp(dir.data()), nullptr);
+  const std::string tokens = dir + "/tokens";
+  {
+    std::ofstream out(tokens);
+    out << testing::AuthTokenFile();
+  }
+  ServerOptions options = testing::TestServerOptions(2, 4);
+  options.listen = "127.0.0.1:0";
+  options.auth_tokens_file = tokens;
+  std::unique_ptr<PocketingServer> server = testing::StartTestServer(options);
+  std::filesystem::remove_all(dir);  // read at start
+  ASSERT_NE(server, nullptr);
+  const std::shared_ptr<grpc::Channel> channel = testing::Channel(server->address());
+  const std::string bytes = testing::ValidBaseRequest().SerializeAsString();
+
+  // The limited client's one job, held running by a client that reads
+  // nothing after the accepted event.
+  auto slow = v1::PocketingService::NewStub(testing::SlowReaderChannel(server->address()));
+  grpc::ClientContext held_context;
+  held_context.AddMetadata("authorization", std::string("Bearer ") + testing::kAuthLimitedToken);
+  held_context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(120));
+  auto held =
+      slow->GenerateToolpath(&held_context, testing::RectangleRequest(100, 20, 0.5, 0.5, 0.05));
+  v1::GenerateToolpathResponse accepted;
+  ASSERT_TRUE(held->Read(&accepted) && accepted.has_accepted());
+
+  const std::vector<testing::AuthCase> cases = testing::AuthCases();
+  uint64_t unauthenticated = 0, client_limit = 0, completed = 0;
+  std::set<std::string> names;
+  for (const testing::AuthCase& c : cases) {
+    SCOPED_TRACE(c.name);
+    EXPECT_TRUE(names.insert(c.name).second) << "duplicate case name";
+    std::vector<std::pair<std::string, std::string>> metadata;
+    for (const std::string& value : c.authorization) metadata.emplace_back("authorization", value);
+    const StreamResult got = testing::RawStream(channel, bytes, std::chrono::seconds(60), metadata);
+    std::printf("%-40s %-18s %s\n", c.name.c_str(),
+                got.status.ok() ? "OK" : std::to_string(got.status.error_code()).c_str(),
+                got.status.error_message().substr(0, 100).c_str());
+    ASSERT_EQ(got.status.error_code(), c.code) << got.status.error_message();
+    const std::string& message = got.status.error_message();
+    EXPECT_EQ(message.find(testing::kAuthToken), std::string::npos) << message;
+    EXPECT_EQ(message.find(testing::kAuthLimitedToken), std::string::npos) << message;
+    switch (c.code) {
+      case grpc::StatusCode::UNAUTHENTICATED:
+        ++unauthenticated;
+        EXPECT_TRUE(got.events.empty());
+        EXPECT_NE(message.find(c.detail), std::string::npos) << message;
+        break;
+      case grpc::StatusCode::RESOURCE_EXHAUSTED: {
+        ++client_limit;
+        EXPECT_TRUE(got.events.empty());
+        const std::optional<google::rpc::ErrorInfo> info = FindErrorInfo(got.status);
+        ASSERT_TRUE(info.has_value()) << message;
+        EXPECT_EQ(info->reason(), c.detail);
+        EXPECT_EQ(info->metadata().at("client"), "limited");
+        break;
+      }
+      case grpc::StatusCode::OK:
+        ++completed;
+        ASSERT_GE(got.events.size(), 3u);
+        EXPECT_TRUE(got.events.front().has_accepted());
+        EXPECT_TRUE(got.events.back().has_summary());
+        break;
+      default:
+        ADD_FAILURE() << "no case expects " << got.status.error_code();
+    }
+  }
+  EXPECT_GE(unauthenticated, 8u);
+  EXPECT_EQ(client_limit, 1u);
+  const ServiceStats stats = server->service().stats();
+  EXPECT_EQ(stats.rejected_unauthenticated, unauthenticated);
+  EXPECT_EQ(stats.rejected_client_limit, client_limit);
+  EXPECT_EQ(stats.completed, completed);
+  EXPECT_EQ(server->pool().running(), 1u);  // the held job, still running
+
+  // The held job is cancelled; the limited client is served again.
+  held_context.TryCancel();
+  while (held->Read(&accepted)) {
+  }
+  held->Finish();
+  ASSERT_TRUE(testing::WaitUntil(
+      [&] {
+        return testing::RawStream(
+                   channel, bytes, std::chrono::seconds(60),
+                   {{"authorization", std::string("Bearer ") + testing::kAuthLimitedToken}})
+            .status.ok();
+      },
+      std::chrono::seconds(20)));
+  EXPECT_TRUE(server->Drain(std::chrono::seconds(10)).finished_in_grace);
 }
 
 }  // namespace

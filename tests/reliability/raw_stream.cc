@@ -27,13 +27,14 @@ void* Tag(intptr_t tag) { return reinterpret_cast<void*>(tag); }
 // RunRawCall is RawStream; `request_bytes` nullptr sends no message at all
 // (the client half-closes right away).
 StreamResult RunRawCall(const std::shared_ptr<grpc::Channel>& channel,
-                        const std::string* request_bytes,
-                        std::chrono::milliseconds deadline_after) {
+                        const std::string* request_bytes, std::chrono::milliseconds deadline_after,
+                        const std::vector<std::pair<std::string, std::string>>& metadata = {}) {
   StreamResult result;
   const Clock::time_point start = Clock::now();
   grpc::GenericStub stub(channel);
   grpc::CompletionQueue cq;
   grpc::ClientContext context;
+  for (const auto& [key, value] : metadata) context.AddMetadata(key, value);
   context.set_deadline(std::chrono::system_clock::now() + deadline_after);
   std::unique_ptr<grpc::GenericClientAsyncReaderWriter> call =
       stub.PrepareCall(&context, kGenerateToolpathMethod, &cq);
@@ -88,8 +89,9 @@ StreamResult RunRawCall(const std::shared_ptr<grpc::Channel>& channel,
 }  // namespace
 
 StreamResult RawStream(const std::shared_ptr<grpc::Channel>& channel,
-                       const std::string& request_bytes, std::chrono::milliseconds deadline_after) {
-  return RunRawCall(channel, &request_bytes, deadline_after);
+                       const std::string& request_bytes, std::chrono::milliseconds deadline_after,
+                       const std::vector<std::pair<std::string, std::string>>& metadata) {
+  return RunRawCall(channel, &request_bytes, deadline_after, metadata);
 }
 
 StreamResult StreamWithoutRequest(const std::shared_ptr<grpc::Channel>& channel,

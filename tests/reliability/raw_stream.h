@@ -10,6 +10,8 @@
 #include <chrono>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "grpcpp/grpcpp.h"
 #include "tests/server/server_test_util.h"
@@ -22,9 +24,11 @@ inline constexpr char kGenerateToolpathMethod[] = "/pocketing.v1.PocketingServic
 // RawStream sends `request_bytes` as the request of one GenerateToolpath
 // call on `channel` and reads the whole stream (each event parsed as a
 // GenerateToolpathResponse; one that does not parse ends the read with an
-// INTERNAL status). The call has a deadline of `deadline_after`.
+// INTERNAL status). The call has a deadline of `deadline_after` and carries
+// `metadata` (key, value pairs, e.g. an authorization header).
 StreamResult RawStream(const std::shared_ptr<grpc::Channel>& channel,
-                       const std::string& request_bytes, std::chrono::milliseconds deadline_after);
+                       const std::string& request_bytes, std::chrono::milliseconds deadline_after,
+                       const std::vector<std::pair<std::string, std::string>>& metadata = {});
 
 // StreamWithoutRequest makes one GenerateToolpath call that sends no request
 // message at all (it half-closes at once) and reads the whole stream.

@@ -14,6 +14,7 @@
 
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -102,11 +103,20 @@ Outcome Call(v1::PocketingService::Stub& stub, const v1::GenerateToolpathRequest
   return out;
 }
 
+// RemovedAtEnd removes the file at `path` when it goes out of scope.
+struct RemovedAtEnd {
+  ~RemovedAtEnd() { std::remove(path.c_str()); }
+  std::string path;
+};
+
 TEST(SigtermUnderLoadTest, EveryCallEndsCompleteOrUnavailableAndPocketdExitsZero) {
+  // Declared before the server, so it goes after the server has stopped.
+  const RemovedAtEnd log{::testing::TempDir() + "/sigterm_load_pocketd_" +
+                         std::to_string(getpid()) + ".log"};
   absl::StatusOr<load::PocketdProcess> server = load::PocketdProcess::Start(
       POCKETD_PATH,
       {"--workers=2", "--queue=3", "--grace=0.25", "--max-grid-nodes=4200000", "--log-level=info"},
-      ::testing::TempDir() + "/sigterm_load_pocketd.log", milliseconds(30000));
+      log.path, milliseconds(30000));
   ASSERT_TRUE(server.ok()) << server.status().message();
   auto channel = testing::Channel(server->address());
   auto stub = v1::PocketingService::NewStub(channel);

@@ -2,14 +2,17 @@
 # with certificates made at test time by the openssl command. Label: security
 # (and server). The token parser's unit test is here too.
 find_program(OPENSSL_COMMAND openssl)
-# Every test here also carries the label security (gtest_discover_tests
-# cannot pass a list of labels through PROPERTIES).
+# Every test here also carries the label security (the directory's LABELS,
+# which pocketing_test_needs counts too).
 set_property(DIRECTORY APPEND PROPERTY LABELS security)
 
 add_executable(client_auth_test client_auth_test.cc)
 target_link_libraries(client_auth_test PRIVATE pocketing_auth GTest::gtest_main)
-gtest_discover_tests(client_auth_test DISCOVERY_TIMEOUT 60
-  PROPERTIES LABELS server TIMEOUT 60)
+pocketing_gtest(client_auth_test LABELS server TIMEOUT 60)
+
+add_executable(pocketd_flags_security_test pocketd_flags_security_test.cc)
+target_link_libraries(pocketd_flags_security_test PRIVATE pocketing_service GTest::gtest_main)
+pocketing_gtest(pocketd_flags_security_test LABELS server TIMEOUT 60)
 
 if(OPENSSL_COMMAND)
   add_executable(security_test security_test.cc)
@@ -17,8 +20,7 @@ if(OPENSSL_COMMAND)
     pocketing_client GTest::gtest_main)
   target_compile_definitions(security_test PRIVATE
     MAKE_TEST_CERTS="${CMAKE_CURRENT_SOURCE_DIR}/make_test_certs.sh")
-  gtest_discover_tests(security_test DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS server TIMEOUT 120)
+  pocketing_gtest(security_test LABELS server TIMEOUT 120)
 else()
   message(WARNING "openssl not found: the TLS tests (security_test) are not built; "
     "scripts/install-deps.sh installs it")
@@ -35,8 +37,7 @@ if(OPENSSL_COMMAND)
     POCKETING_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     MAKE_TEST_CERTS="${CMAKE_CURRENT_SOURCE_DIR}/make_test_certs.sh")
   add_dependencies(pocketd_security_process_test pocketd pocket)
-  gtest_discover_tests(pocketd_security_process_test DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS server TIMEOUT 180)
+  pocketing_gtest(pocketd_security_process_test LABELS server TIMEOUT 180)
 endif()
 
 # metrics_test.py (labels security and metrics, not server: the sanitizer
@@ -49,4 +50,5 @@ if(POCKETING_SECURITY_PYTHON3)
       $<TARGET_FILE:pocketd> $<TARGET_FILE:pocket> ${PROJECT_SOURCE_DIR})
   set_tests_properties(pocketd_metrics_test PROPERTIES LABELS "security;metrics" TIMEOUT 180
     SKIP_RETURN_CODE 77)
+  pocketing_test_needs(LABELS security metrics TARGETS pocketd pocket)
 endif()

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "tests/integration/process_util.h"
@@ -197,6 +198,42 @@ TEST_F(SecurityProcessTest, PlaintextOffLoopbackWarnsAndBadFlagsAreRefused) {
     EXPECT_TRUE(r.exit.exited && r.exit.code == 1) << r.exit.Describe() << r.err;
     EXPECT_NE(r.err.find("cannot start: --"), std::string::npos) << r.err;
     EXPECT_EQ(r.err.find("0123456789abcdef0123"), std::string::npos) << r.err;
+  }
+}
+
+TEST_F(SecurityProcessTest, AuthHealthAsksPocketHealthForTheToken) {
+  WriteTextFile(Path("tokens"), std::string(kToken) + " frontend\n");
+  WriteTextFile(Path("token"), std::string(kToken) + "\n");
+  // --auth-health alone, followed by another flag it must not swallow.
+  const std::string port = StartPocketd({"--listen=127.0.0.1:0", "--auth-health",
+                                         "--auth-tokens=" + Path("tokens"), "--log-format=json"});
+  ASSERT_FALSE(port.empty()) << Log();
+  const std::string server = "127.0.0.1:" + port;
+  const RunResult none = Pocket({"health", "--server", server, "--timeout", "20"}, "none");
+  EXPECT_EQ(none.exit.code, 1) << none.err;
+  EXPECT_NE(none.err.find("UNAUTHENTICATED"), std::string::npos) << none.err;
+  const RunResult with = Pocket(
+      {"health", "--server", server, "--timeout", "20", "--token-file", Path("token")}, "with");
+  EXPECT_EQ(with.exit.code, 0) << with.err;
+  EXPECT_NE(with.out.find("SERVING"), std::string::npos) << with.out;
+  const std::string log = Log();
+  EXPECT_NE(log.find("health and reflection need one too"), std::string::npos) << log;
+  EXPECT_EQ(log.find(kToken), std::string::npos) << "the log holds the token";
+  ASSERT_TRUE(pocketd_.Signal(SIGTERM));
+  EXPECT_EQ(pocketd_.Wait(milliseconds(30000)).code, 0);
+
+  // Without --auth-tokens, and with bad values: refused, naming the flag.
+  for (const auto& [flags, code, want] :
+       std::vector<std::tuple<std::vector<std::string>, int, std::string>>{
+           {{"--auth-health"}, 1, "--auth-health needs --auth-tokens"},
+           {{"--auth-health=maybe"}, 2, "--auth-health=maybe"},
+           {{"--log-format=xml"}, 2, "--log-format=xml"},
+       }) {
+    std::vector<std::string> argv = {POCKETD_PATH, "--listen=127.0.0.1:0"};
+    argv.insert(argv.end(), flags.begin(), flags.end());
+    const RunResult r = RunCommand(argv, dir_, "bad", milliseconds(20000));
+    EXPECT_TRUE(r.exit.exited && r.exit.code == code) << r.exit.Describe() << r.err;
+    EXPECT_NE(r.err.find(want), std::string::npos) << r.err;
   }
 }
 

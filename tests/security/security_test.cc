@@ -13,11 +13,18 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <set>
 #include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "client/pocketing_client.h"
+#include "google/protobuf/descriptor.pb.h"
+#include "google/protobuf/io/coded_stream.h"
+#include "google/protobuf/wire_format_lite.h"
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "grpcpp/generic/generic_stub.h"
 #include "server/pocketing_server.h"
 #include "server/rpc_status.h"
 #include "tests/server/server_test_util.h"
@@ -422,6 +429,273 @@ TEST_F(SecurityTest, AClientOverItsLimitGetsClientLimitWhileAnotherClientsJobRun
   auto alice_client = PocketingClient::Connect(server_->address(), alice_options);
   // The cancelled calls' reactors may still be finishing: allow them a moment.
   ASSERT_TRUE(WaitUntil([&] { return Job(*alice_client).ok(); }, kWait));
+}
+
+// ReflectionReply is what one ServerReflectionInfo call with one request
+// got: the first response's bytes (empty when none) and the call's status.
+struct ReflectionReply {
+  grpc::Status status;
+  std::string response;
+};
+
+// Reflect sends one serialized ServerReflectionRequest on a new
+// ServerReflectionInfo stream (with `token` as a bearer token unless empty),
+// reads one response and half-closes. Every step is bounded by a 10 s
+// deadline.
+ReflectionReply Reflect(const std::string& address, const std::string& token,
+                        const std::string& request) {
+  ReflectionReply reply;
+  grpc::GenericStub stub(testing::Channel(address));
+  grpc::CompletionQueue cq;
+  grpc::ClientContext context;
+  if (!token.empty()) context.AddMetadata("authorization", absl::StrCat("Bearer ", token));
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  std::unique_ptr<grpc::GenericClientAsyncReaderWriter> call = stub.PrepareCall(
+      &context, "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo", &cq);
+  auto step = [&cq](std::intptr_t expected) {
+    void* tag = nullptr;
+    bool ok = false;
+    if (!cq.Next(&tag, &ok)) return false;
+    EXPECT_EQ(reinterpret_cast<std::intptr_t>(tag), expected);
+    return ok;
+  };
+  call->StartCall(reinterpret_cast<void*>(1));
+  bool ok = step(1);
+  if (ok) {
+    grpc::Slice slice(request);
+    grpc::ByteBuffer bytes(&slice, 1);
+    call->Write(bytes, reinterpret_cast<void*>(2));
+    ok = step(2);
+  }
+  if (ok) {
+    grpc::ByteBuffer response;
+    call->Read(&response, reinterpret_cast<void*>(3));
+    if (step(3)) {
+      std::vector<grpc::Slice> slices;
+      EXPECT_TRUE(response.Dump(&slices).ok());
+      for (const grpc::Slice& s : slices) {
+        reply.response.append(reinterpret_cast<const char*>(s.begin()), s.size());
+      }
+    }
+  }
+  call->WritesDone(reinterpret_cast<void*>(4));
+  step(4);
+  call->Finish(&reply.status, reinterpret_cast<void*>(5));
+  step(5);
+  cq.Shutdown();
+  void* tag = nullptr;
+  bool drained = false;
+  while (cq.Next(&tag, &drained)) {
+  }
+  return reply;
+}
+
+// Fields returns the length-delimited fields number `field` of a
+// serialized message.
+std::vector<std::string> Fields(const std::string& message, int field) {
+  std::vector<std::string> out;
+  google::protobuf::io::CodedInputStream in(reinterpret_cast<const uint8_t*>(message.data()),
+                                            static_cast<int>(message.size()));
+  for (uint32_t tag = in.ReadTag(); tag != 0; tag = in.ReadTag()) {
+    using google::protobuf::internal::WireFormatLite;
+    if (WireFormatLite::GetTagWireType(tag) == WireFormatLite::WIRETYPE_LENGTH_DELIMITED) {
+      std::string bytes;
+      if (!WireFormatLite::ReadString(&in, &bytes)) break;
+      if (WireFormatLite::GetTagFieldNumber(tag) == field) out.push_back(bytes);
+    } else if (!WireFormatLite::SkipField(&in, tag)) {
+      break;
+    }
+  }
+  return out;
+}
+
+// ListedServices returns the service names of a ServerReflectionResponse's
+// list_services_response (field 6: ListServiceResponse{service = 1:
+// ServiceResponse{name = 1}}).
+std::set<std::string> ListedServices(const std::string& response) {
+  std::set<std::string> names;
+  for (const std::string& list : Fields(response, 6)) {
+    for (const std::string& service : Fields(list, 1)) {
+      for (const std::string& name : Fields(service, 1)) names.insert(name);
+    }
+  }
+  return names;
+}
+
+// DescribedFiles returns the names of the files of a
+// file_descriptor_response (field 4: FileDescriptorResponse{repeated bytes
+// file_descriptor_proto = 1}), in order.
+std::vector<std::string> DescribedFiles(const std::string& response) {
+  std::vector<std::string> names;
+  for (const std::string& files : Fields(response, 4)) {
+    for (const std::string& bytes : Fields(files, 1)) {
+      google::protobuf::FileDescriptorProto file;
+      EXPECT_TRUE(file.ParseFromString(bytes));
+      names.push_back(file.name());
+    }
+  }
+  return names;
+}
+
+// Request bytes: list_services (field 7) and file_containing_symbol (field
+// 4) of grpc.reflection.v1alpha.ServerReflectionRequest.
+std::string ListServicesRequest() { return std::string("\x3a\x00", 2); }
+std::string SymbolRequest(const std::string& symbol) {
+  return std::string(1, '\x22') + static_cast<char>(symbol.size()) + symbol;
+}
+
+grpc::Status HealthCheck(const std::string& address, const std::string& token,
+                         const std::string& service,
+                         grpc::health::v1::HealthCheckResponse* response) {
+  auto stub = grpc::health::v1::Health::NewStub(testing::Channel(address));
+  grpc::ClientContext context;
+  if (!token.empty()) context.AddMetadata("authorization", absl::StrCat("Bearer ", token));
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  grpc::health::v1::HealthCheckRequest request;
+  request.set_service(service);
+  return stub->Check(&context, request, response);
+}
+
+TEST_F(SecurityTest, WithoutAuthHealthHealthAndReflectionStayOpen) {
+  const std::string tokens = File("open-tokens");
+  WriteAll(tokens, absl::StrCat(kAliceToken, " alice\n"));
+  ServerOptions o = testing::TestServerOptions(1, 2);
+  o.auth_tokens_file = tokens;
+  Start(o);
+  grpc::health::v1::HealthCheckResponse health;
+  grpc::Status s = HealthCheck(server_->address(), "", "", &health);
+  EXPECT_TRUE(s.ok()) << s.error_message();
+  EXPECT_EQ(health.status(), grpc::health::v1::HealthCheckResponse::SERVING);
+  const ReflectionReply listed = Reflect(server_->address(), "", ListServicesRequest());
+  EXPECT_TRUE(listed.status.ok()) << listed.status.error_message();
+  EXPECT_EQ(ListedServices(listed.response),
+            (std::set<std::string>{"pocketing.v1.PocketingService", "grpc.health.v1.Health",
+                                   "grpc.reflection.v1alpha.ServerReflection"}));
+  // The pocketing service itself still asks for the token.
+  auto none = Client(false);
+  EXPECT_EQ(Info(*none).code, grpc::StatusCode::UNAUTHENTICATED);
+}
+
+TEST_F(SecurityTest, AuthHealthMakesHealthAndReflectionAskForAToken) {
+  const std::string tokens = File("health-tokens");
+  WriteAll(tokens, absl::StrCat(kAliceToken, " alice\n"));
+  // What gRPC's own reflection answers (no --auth-health), to compare with.
+  ServerOptions open = testing::TestServerOptions(1, 2);
+  open.auth_tokens_file = tokens;
+  Start(open);
+  const ReflectionReply grpc_listed = Reflect(server_->address(), "", ListServicesRequest());
+  const ReflectionReply grpc_file =
+      Reflect(server_->address(), "", SymbolRequest("pocketing.v1.PocketingService"));
+  ASSERT_TRUE(grpc_file.status.ok()) << grpc_file.status.error_message();
+  server_->Drain(std::chrono::milliseconds(0));
+  server_.reset();
+
+  ServerOptions o = open;
+  o.auth_health = true;
+  Start(o);
+  const std::string address = server_->address();
+
+  // Health: no token, a malformed header and a wrong token are refused.
+  grpc::health::v1::HealthCheckResponse health;
+  grpc::Status s = HealthCheck(address, "", "", &health);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::UNAUTHENTICATED) << s.error_message();
+  EXPECT_NE(s.error_message().find("needs a token"), std::string::npos) << s.error_message();
+  s = HealthCheck(address, "alice-0123456789abcdeX", "", &health);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::UNAUTHENTICATED) << s.error_message();
+  {
+    auto stub = grpc::health::v1::Health::NewStub(testing::Channel(address));
+    grpc::ClientContext context;
+    context.AddMetadata("authorization", kAliceToken);  // no "Bearer "
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    s = stub->Check(&context, grpc::health::v1::HealthCheckRequest(), &health);
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::UNAUTHENTICATED) << s.error_message();
+    EXPECT_NE(s.error_message().find("not `Bearer"), std::string::npos) << s.error_message();
+  }
+  // With the token: the statuses gRPC's own service gives.
+  s = HealthCheck(address, kAliceToken, "", &health);
+  ASSERT_TRUE(s.ok()) << s.error_message();
+  EXPECT_EQ(health.status(), grpc::health::v1::HealthCheckResponse::SERVING);
+  s = HealthCheck(address, kAliceToken, "pocketing.v1.PocketingService", &health);
+  ASSERT_TRUE(s.ok()) << s.error_message();
+  EXPECT_EQ(health.status(), grpc::health::v1::HealthCheckResponse::SERVING);
+  s = HealthCheck(address, kAliceToken, "no.such.Service", &health);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::NOT_FOUND) << s.error_message();
+
+  // Watch: refused without a token; with one, the current status.
+  {
+    auto stub = grpc::health::v1::Health::NewStub(testing::Channel(address));
+    for (const std::string& token : {std::string(), std::string(kAliceToken)}) {
+      grpc::ClientContext context;
+      if (!token.empty()) context.AddMetadata("authorization", "Bearer " + token);
+      context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+      auto reader = stub->Watch(&context, grpc::health::v1::HealthCheckRequest());
+      grpc::health::v1::HealthCheckResponse update;
+      const bool read = reader->Read(&update);
+      if (token.empty()) {
+        EXPECT_FALSE(read);
+        EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::UNAUTHENTICATED);
+      } else {
+        ASSERT_TRUE(read);
+        EXPECT_EQ(update.status(), grpc::health::v1::HealthCheckResponse::SERVING);
+        context.TryCancel();
+        while (reader->Read(&update)) {
+        }
+        EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::CANCELLED);
+      }
+    }
+  }
+
+  // Reflection: refused without a token or with a wrong one.
+  ReflectionReply r = Reflect(address, "", ListServicesRequest());
+  EXPECT_EQ(r.status.error_code(), grpc::StatusCode::UNAUTHENTICATED) << r.status.error_message();
+  EXPECT_TRUE(r.response.empty());
+  r = Reflect(address, "alice-0123456789abcdeX", ListServicesRequest());
+  EXPECT_EQ(r.status.error_code(), grpc::StatusCode::UNAUTHENTICATED) << r.status.error_message();
+  // With the token: what gRPC's own service answered.
+  r = Reflect(address, kAliceToken, ListServicesRequest());
+  EXPECT_TRUE(r.status.ok()) << r.status.error_message();
+  EXPECT_EQ(ListedServices(r.response), ListedServices(grpc_listed.response));
+  EXPECT_EQ(ListedServices(r.response).size(), 3u);
+  r = Reflect(address, kAliceToken, SymbolRequest("pocketing.v1.PocketingService"));
+  EXPECT_TRUE(r.status.ok()) << r.status.error_message();
+  const std::vector<std::string> files = DescribedFiles(r.response);
+  ASSERT_FALSE(files.empty());
+  EXPECT_EQ(files.front(), "pocketing/v1/pocketing.proto");
+  const std::vector<std::string> grpc_files = DescribedFiles(grpc_file.response);
+  EXPECT_EQ(std::set<std::string>(files.begin(), files.end()),
+            std::set<std::string>(grpc_files.begin(), grpc_files.end()));
+  r = Reflect(address, kAliceToken, SymbolRequest("no.such.Symbol"));
+  EXPECT_TRUE(r.status.ok()) << r.status.error_message();
+  ASSERT_EQ(Fields(r.response, 7).size(), 1u);  // error_response
+  EXPECT_NE(Fields(r.response, 7)[0].find("Symbol not found"), std::string::npos);
+
+  // The service works with the token, and a drain makes health NOT_SERVING.
+  auto alice = Client(false, "", "", kAliceToken);
+  ClientStatus job = Job(*alice);
+  EXPECT_TRUE(job.ok()) << job.ToString();
+  // A drain makes health NOT_SERVING (gRPC sets it through the interface it
+  // holds): a held job keeps the drain in its grace period meanwhile.
+  auto slow = v1::PocketingService::NewStub(testing::SlowReaderChannel(address));
+  HeldCall held(*slow, kAliceToken);
+  ASSERT_TRUE(held.ReadAccepted());
+  ASSERT_TRUE(WaitUntil([&] { return server_->pool().running() == 1; }, kWait));
+  std::thread drainer([&] { server_->Drain(std::chrono::seconds(20)); });
+  EXPECT_TRUE(WaitUntil(
+      [&] {
+        return HealthCheck(address, kAliceToken, "", &health).ok() &&
+               health.status() == grpc::health::v1::HealthCheckResponse::NOT_SERVING;
+      },
+      kWait));
+  held.Cancel();
+  drainer.join();
+  EXPECT_EQ(server_->service().stats().completed, 1u);
+
+  // --auth-health without tokens is refused at start, naming the flag.
+  ServerOptions bad = testing::TestServerOptions(1, 1);
+  bad.auth_health = true;
+  absl::StatusOr<std::unique_ptr<PocketingServer>> refused = PocketingServer::Start(bad);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.status().message().find("--auth-health"), absl::string_view::npos);
 }
 
 }  // namespace
