@@ -9,6 +9,53 @@ target_link_libraries(accuracy_bench PRIVATE pocketing_core pocketing_fixtures)
 add_executable(speed_bench speed_bench.cc)
 target_link_libraries(speed_bench PRIVATE pocketing_core pocketing_fixtures)
 
+# The fixed cost of a tiny job, itemised (issue 27).
+add_executable(fixed_cost_bench fixed_cost_bench.cc)
+target_link_libraries(fixed_cost_bench PRIVATE pocketing_core pocketing_fixtures pocketing_runner)
+
+# The JSON-lines writer against protobuf's printer, on one job (issue 27).
+add_executable(jsonl_bench jsonl_bench.cc)
+target_link_libraries(jsonl_bench PRIVATE pocketing_client_io pocketing_runner)
+
+# Small jobs through pocketd on loopback: throughput and latency with C
+# concurrent clients (issue 27). The C++ client is tests/load's; a test
+# build defines its library there, a build without tests here.
+if(NOT POCKETING_BUILD_TESTS)
+  add_library(pocketing_load STATIC ${PROJECT_SOURCE_DIR}/tests/load/load_client.cc
+              ${PROJECT_SOURCE_DIR}/tests/load/pocketd_process.cc)
+  target_include_directories(pocketing_load PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(pocketing_load PUBLIC pocketing_proto absl::strings absl::str_format
+                        absl::statusor Threads::Threads)
+endif()
+add_executable(load_bench load_bench.cc)
+target_link_libraries(load_bench PRIVATE pocketing_load)
+target_compile_definitions(load_bench PRIVATE POCKETING_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(load_bench pocketd)
+if(POCKETING_BUILD_TESTS)
+  # The small-job programs run, and refuse bad flags with their usage.
+  add_test(NAME fixed_cost_bench_runs COMMAND fixed_cost_bench --repeats 3 --warmup 1)
+  set_tests_properties(fixed_cost_bench_runs PROPERTIES PASS_REGULAR_EXPRESSION
+                       "\"levels\":1,\"vertices\":4,")
+  add_test(NAME jsonl_bench_same_bytes_as_protobuf
+           COMMAND jsonl_bench --input ${PROJECT_SOURCE_DIR}/examples/fig10_two_islands.json)
+  set_tests_properties(jsonl_bench_same_bytes_as_protobuf PROPERTIES PASS_REGULAR_EXPRESSION
+                       "\"identical\":true")
+  add_test(NAME load_bench_short COMMAND load_bench --pocketd $<TARGET_FILE:pocketd> --clients 2
+           --workers 1 --seconds 1 --warmup 0)
+  set_tests_properties(load_bench_short PROPERTIES PASS_REGULAR_EXPRESSION "\"violations\":0")
+  foreach(bad "fixed_cost_bench;--repeats;0" "fixed_cost_bench;--side;3" "jsonl_bench"
+          "load_bench;--clients;8" "load_bench;--pocketd;x;--clients;0")
+    list(GET bad 0 program)
+    string(REPLACE ";" "_" name "${bad}")
+    string(REGEX REPLACE "[^A-Za-z0-9_]" "" name "${name}")
+    add_test(NAME bench_usage_${name} COMMAND ${bad})
+    set_tests_properties(bench_usage_${name} PROPERTIES PASS_REGULAR_EXPRESSION "usage|must be"
+                         LABELS bench TIMEOUT 30)
+  endforeach()
+  set_tests_properties(fixed_cost_bench_runs jsonl_bench_same_bytes_as_protobuf load_bench_short
+                       PROPERTIES LABELS bench TIMEOUT 120)
+endif()
+
 # The node-layout experiment of docs/performance.md (not part of the suite).
 add_executable(layout_probe layout_probe.cc)
 target_link_libraries(layout_probe PRIVATE pocketing_core)

@@ -21,11 +21,17 @@
 // (1e-6 resolution, 1000 times finer than the default 1e-3 tolerance; the
 // pockets' 1000-unit extent stays within Clipper's fast 1.07e9 range).
 //
-// Usage: clipper_bench --case fig10|many_islands [--mode repeated|direct]
+// Cases: fig10 (R = 11, S = 22), three_islands (a circle of radius 100 with
+// three circular islands, R = 4, S = 7; its arcs as polygons within the
+// tolerance, see ToPath), many_islands (R = 3, S = 4) and wavy
+// (bench/wavy_pocket.h: 8000 vertices, R = 1, S = 2, 49 levels).
+//
+// Usage: clipper_bench --case fig10|three_islands|many_islands|wavy [--mode repeated|direct]
 //                      [--tolerance T]
 
 #include <time.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -36,6 +42,8 @@
 #include <string>
 #include <variant>
 
+#include "bench/wavy_pocket.h"
+#include "core/pocket.h"
 #include "polyclipping/clipper.hpp"
 #include "tests/testing/fixtures.h"
 
@@ -62,14 +70,30 @@ uint64_t StatusKilobytes(const char* name) {
   return 0;
 }
 
-// ToPath returns the polygon of a loop made of lines (its vertices), with
-// the orientation Clipper expects: outer loops positive, holes negative.
-ClipperLib::Path ToPath(const Loop& loop, bool outer) {
+// ToPath returns the polygon of a loop of lines and arcs, with the
+// orientation Clipper expects: outer loops positive, holes negative. A line
+// gives its start; an arc the vertices of the inscribed polygon whose chords
+// stray at most `tolerance` from it (the same chord tolerance Clipper's
+// round joins get), its end excluded.
+ClipperLib::Path ToPath(const Loop& loop, bool outer, double tolerance) {
   ClipperLib::Path path;
-  for (const Segment& s : loop.segments) {
-    const Vec2 p = std::get<Line>(s).start;
+  auto add = [&path](Vec2 p) {
     path.push_back({static_cast<ClipperLib::cInt>(std::llround(p.x * kScale)),
                     static_cast<ClipperLib::cInt>(std::llround(p.y * kScale))});
+  };
+  for (const Segment& s : loop.segments) {
+    if (const Arc* arc = std::get_if<Arc>(&s)) {
+      // A chord of angle a strays r·(1 - cos(a/2)) from the arc.
+      const double step = 2.0 * std::acos(std::max(-1.0, 1.0 - tolerance / arc->radius));
+      const int n =
+          std::clamp(static_cast<int>(std::ceil(std::abs(arc->sweep_angle) / step)), 1, 1 << 20);
+      for (int k = 0; k < n; ++k) {
+        const double a = arc->start_angle + arc->sweep_angle * k / n;
+        add({arc->center.x + arc->radius * std::cos(a), arc->center.y + arc->radius * std::sin(a)});
+      }
+    } else {
+      add(std::get<Line>(s).start);
+    }
   }
   if (ClipperLib::Orientation(path) != outer) ClipperLib::ReversePath(path);
   return path;
@@ -99,6 +123,18 @@ int Main(int argc, char** argv) {
     exact = testing::Fig10Distance;
     r = 11.0;
     s = 22.0;
+  } else if (case_name == "wavy") {
+    pocket = bench::WavyPocket();
+    // The polygon's own distance (Boundary::Nearest), built once.
+    static const Boundary wavy = Boundary::Build(pocket, 1e-3);
+    exact = [](Vec2 p) { return wavy.Nearest(p).distance; };
+    r = bench::kWavyToolRadius;
+    s = bench::kWavyStepover;
+  } else if (case_name == "three_islands") {
+    pocket = testing::ThreeIslandsPocket();
+    exact = testing::ThreeIslandsDistance;
+    r = 4.0;
+    s = 7.0;
   } else if (case_name == "many_islands") {
     pocket = testing::ManyIslandsPocket();
     exact = testing::ManyIslandsDistance;
@@ -107,14 +143,15 @@ int Main(int argc, char** argv) {
   }
   if (exact == nullptr || (mode != "repeated" && mode != "direct") || !(tolerance > 0.0)) {
     std::fprintf(stderr,
-                 "usage: clipper_bench --case fig10|many_islands [--mode repeated|direct] "
+                 "usage: clipper_bench --case fig10|three_islands|many_islands|wavy [--mode "
+                 "repeated|direct] "
                  "[--tolerance T]\n");
     return 2;
   }
   const uint64_t baseline_kb = StatusKilobytes("VmRSS");
   ClipperLib::Paths input;
-  input.push_back(ToPath(pocket.boundary, true));
-  for (const Loop& island : pocket.islands) input.push_back(ToPath(island, false));
+  input.push_back(ToPath(pocket.boundary, true, tolerance));
+  for (const Loop& island : pocket.islands) input.push_back(ToPath(island, false, tolerance));
 
   std::vector<ClipperLib::Paths> levels;
   const double cpu0 = CpuSeconds();

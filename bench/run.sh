@@ -38,7 +38,8 @@ if [[ -z "${bin}" ]]; then
   cmake -S "${root}" -B "${build}" -G Ninja -DCMAKE_BUILD_TYPE=Release \
     -DPOCKETING_BUILD_TESTS=OFF > "${build}.configure.log" 2>&1 ||
     { cat "${build}.configure.log" >&2; exit 1; }
-  ninja -C "${build}" speed_bench clipper_bench fmm_bench accuracy_bench pocketd pocket
+  ninja -C "${build}" speed_bench clipper_bench fmm_bench accuracy_bench fixed_cost_bench \
+    load_bench jsonl_bench pocketd pocket
   bin="${build}/bench"
 fi
 if [[ -z "${out}" ]]; then

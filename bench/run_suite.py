@@ -20,6 +20,11 @@ the programs and calls this). Measures, medians of --repeats runs:
   pocketd  pocketd_first_level.py: time to the first streamed level through a
            real pocketd (built next to the bench programs), --repeats jobs on
            a running server after a fresh server's first.
+  small    issue 27: Fig. 10 and three islands at the server-chosen h against
+           Clipper repeated and direct (same-minute triples), the wavy pocket
+           against GEOS (geos_bench.py) and Clipper, the fixed cost of a tiny
+           job in process (fixed_cost_bench), small jobs through pocketd
+           under load (load_bench) and the `pocket generate` process.
 
 Writes every row (raw runs and medians) to <out>/suite.json, the figures the
 docs/performance.md cites to <out>/summary.json, the plots <out>/time_vs_nodes.png and
@@ -49,6 +54,47 @@ POINT_SIDES = [101, 201, 317, 633, 1001, 2001, 4001]
 FIG10_HS = [5.0, 2.5, 1.6, 0.8, 0.5, 0.25, 0.125]
 FIG10_TARGET_H = 0.25  # 2005 x 2005 nodes
 CHILD_TIMEOUT = 900  # seconds; no single run comes near it
+# Issue 27's pockets at the server-chosen h, ours against Clipper.
+SMALL_CASES = ["fig10", "three_islands"]
+# fixed_cost_bench's items, in print order.
+FIXED_ITEMS = ["job_seconds", "boundary_seconds", "plan_seconds", "initialize_seconds",
+               "march_seconds", "contour_seconds", "certify_seconds", "rest_seconds"]
+# The 10 x 10 square of fixed_cost_bench as a request (`pocket generate`).
+SQUARE_REQUEST = {
+    "label": "square", "toolRadius": 3, "stepover": 3, "gridResolution": 0,
+    "scheme": "SCHEME_EXACT", "tolerance": 0.001,
+    "pocket": {"boundary": {"segments": [
+        {"line": {"start": {"x": a[0], "y": a[1]}, "end": {"x": b[0], "y": b[1]}}}
+        for a, b in (((0, 0), (10, 0)), ((10, 0), (10, 10)), ((10, 10), (0, 10)),
+                     ((0, 10), (0, 0)))]}}}
+
+
+def spawn_seconds(cmd, runs):
+    """Wall seconds of each of `runs` runs of cmd (stdout, stderr discarded)."""
+    out = []
+    with open(os.devnull, "wb") as null:
+        for _ in range(runs):
+            t = time.perf_counter()
+            subprocess.run(cmd, check=True, stdout=null, stderr=null, timeout=CHILD_TIMEOUT)
+            out.append(time.perf_counter() - t)
+    return out
+
+
+def cli_process_seconds(pocket, runs):
+    """`pocket generate` on the square (embedded, JSON lines to a file), as a
+    frontend shelling out pays it, beside `pocket --help` and /bin/true."""
+    import tempfile
+    with tempfile.TemporaryDirectory() as tmp:
+        request = os.path.join(tmp, "square.json")
+        with open(request, "w") as f:
+            json.dump(SQUARE_REQUEST, f)
+        gen = spawn_seconds([pocket, "generate", "--input", request, "--output",
+                             os.path.join(tmp, "square.jsonl")], runs)
+        help_ = spawn_seconds([pocket, "--help"], runs)
+    true = spawn_seconds(["/bin/true"], runs)
+    return {"program": "pocket", "runs": runs, "min_seconds": min(gen),
+            "median_seconds": statistics.median(gen), "help_min_seconds": min(help_),
+            "true_min_seconds": min(true)}
 
 
 def log(msg):
@@ -283,6 +329,8 @@ class Suite:
         else:
             log(f"  skipped: {pocketd} or {pocket} not built")
 
+        self.small_jobs()
+
         log("== accuracy_bench (vertex error per scheme and h)")
         cmd = [os.path.join(self.bin, "accuracy_bench"), "--repeats", "1"]
         if a.smoke:
@@ -303,6 +351,163 @@ class Suite:
         self.plots()
         log(f"== suite took {elapsed:.0f} s; results in {a.out}")
         return 0
+
+    # --- small jobs (issue 27) ----------------------------------------------
+    def small_jobs(self):
+        """Small pockets at the server-chosen h against Clipper in the same
+        minute (repeat k of each back to back), the fixed cost of a tiny job
+        in process, small jobs through pocketd under load, and the `pocket`
+        process for a tiny job."""
+        a = self.a
+        self.small = {}
+        log("== small jobs at the server-chosen h (exact), ours vs Clipper repeated and direct")
+        for case in SMALL_CASES:
+            ours, rep, direct = [], [], []
+            for _ in range(a.repeats):
+                ours.extend(run_json(self.ours_cmd(case, "exact", 0.0)))
+                rep.extend(run_json(self.pin + [os.path.join(self.bin, "clipper_bench"), "--case",
+                                                case, "--mode", "repeated"]))
+                direct.extend(run_json(self.pin + [os.path.join(self.bin, "clipper_bench"),
+                                                   "--case", case, "--mode", "direct"]))
+            o = self.finish(("ours_default_h", case, "exact"), ours)
+            c = self.finish(("clipper", case, "repeated"), rep)
+            d = self.finish(("clipper", case, "direct"), direct)
+            pairs = [{"ours": x["total_seconds"], "repeated": y["seconds"], "direct": z["seconds"]}
+                     for x, y, z in zip(ours, rep, direct)]
+            self.small[case] = pairs
+            log(f"  {case:14s} h={o['h']:g} ({o['nodes']:.0f} nodes): ours {o['total_seconds']:.4f} s "
+                f"(certify {o['certify_seconds']:.4f}), {o['levels']} levels, {o['contours']} loops, "
+                f"error {o['max_error']:.3g}; Clipper repeated {c['seconds']:.4f} s, direct "
+                f"{d['seconds']:.4f} s ({c['contours']} / {d['contours']} loops, error "
+                f"{c['max_error']:.3g} / {d['max_error']:.3g})")
+
+        self.wavy = None
+        if not a.smoke:
+            # Clipper 6.4 takes about a minute a run here: one run of each mode.
+            log("== wavy boundary (8000 vertices, R = 1, S = 2, 49 levels): ours vs GEOS and Clipper")
+            ours = []
+            geos = []
+            for _ in range(a.repeats):
+                ours.extend(run_json(self.ours_cmd("wavy", "exact", 0.0)))
+                geos.extend(run_json(self.pin + ["/usr/bin/python3", os.path.join(HERE, "geos_bench.py"),
+                                                 "--mode", "direct"]))
+            o = self.finish(("ours_default_h", "wavy", "exact"), ours)
+            g = self.finish(("geos", "wavy", "direct"), geos)
+            clip = {}
+            for mode in ("direct", "repeated"):
+                clip[mode] = self.finish(("clipper", "wavy", mode), run_json(
+                    self.pin + [os.path.join(self.bin, "clipper_bench"), "--case", "wavy", "--mode", mode]))
+            self.wavy = {"ours": o, "geos": g, "clipper": clip}
+            log(f"  ours {o['total_seconds']:.3f} s (h = {o['h']:g}, certify {o['certify_seconds']:.3f} s, "
+                f"{o['levels']} levels, error {o['max_error']:.3g}); GEOS {g['seconds']:.3f} s "
+                f"(error {g['max_error']:.3g}); Clipper direct {clip['direct']['seconds']:.3f} s, "
+                f"repeated {clip['repeated']['seconds']:.3f} s")
+
+        log("== fixed cost of a tiny job in process (10 x 10 square, R = S = 3, one level)")
+        cmd = self.pin + [os.path.join(self.bin, "fixed_cost_bench")]
+        if a.smoke:
+            cmd += ["--repeats", "5", "--warmup", "1"]
+        fixed = []
+        for _ in range(a.repeats):
+            fixed.extend(run_json(cmd))
+        self.fixed = self.finish(("fixed_cost", "square"), fixed)
+        f = self.fixed
+        log("  " + ", ".join(f"{k[:-8]} {1e3 * f[k]:.4f}" for k in FIXED_ITEMS) + " ms (warm, min "
+            f"per run, median of {len(fixed)} runs); first job of a process "
+            f"{1e3 * f['first_job_seconds']:.3f} ms")
+
+        log("== small jobs through pocketd (Fig. 10 at the default h, 8 clients, 2 workers)")
+        self.load = None
+        pocketd = os.path.join(self.bin, "..", "server", "pocketd")
+        if os.path.exists(pocketd) and os.path.exists(os.path.join(self.bin, "load_bench")):
+            # Not pinned: pocketd's two workers are meant to use both cores.
+            cmd = [os.path.join(self.bin, "load_bench"), "--pocketd", pocketd, "--clients", "8",
+                   "--workers", "2"] + (["--seconds", "1", "--warmup", "0"] if a.smoke else
+                                        ["--seconds", "10", "--warmup", "2"])
+            self.load = run_json(cmd)[0]
+            self.load["row"] = "load_bench"
+            self.rows.append(self.load)
+            l = self.load
+            log(f"  {l['ok']} jobs in {l['seconds']:.1f} s: {l['jobs_per_second']:.1f} jobs/s, "
+                f"p50 {1e3 * l['p50_seconds']:.1f} ms, p99 {1e3 * l['p99_seconds']:.1f} ms")
+        else:
+            log(f"  skipped: {pocketd} or load_bench not built")
+
+        log("== `pocket generate` process, 10 x 10 square (wall, min of 10)")
+        self.cli = None
+        pocket = os.path.join(self.bin, "..", "client", "pocket")
+        if os.path.exists(pocket):
+            self.cli = cli_process_seconds(pocket, 2 if a.smoke else 10)
+            self.cli["row"] = "cli_process"
+            self.rows.append(self.cli)
+            log(f"  min {1e3 * self.cli['min_seconds']:.1f} ms, median "
+                f"{1e3 * self.cli['median_seconds']:.1f} ms; `pocket --help` min "
+                f"{1e3 * self.cli['help_min_seconds']:.1f} ms, /bin/true min "
+                f"{1e3 * self.cli['true_min_seconds']:.1f} ms")
+        else:
+            log(f"  skipped: {pocket} not built")
+
+    def small_targets(self, add):
+        """The targets of issue 27."""
+        for case in SMALL_CASES:
+            pairs = self.small.get(case, [])
+            if not pairs:
+                continue
+            o = self.med[("ours_default_h", case, "exact")]
+            c = self.med[("clipper", case, "repeated")]
+            d = self.med[("clipper", case, "direct")]
+            vs_rep = statistics.median(p["repeated"] / p["ours"] for p in pairs)
+            vs_dir = statistics.median(p["direct"] / p["ours"] for p in pairs)
+            detail = (f"same-minute pairs: Clipper repeated / ours {vs_rep:.2f}x, direct / ours "
+                      f"{vs_dir:.2f}x (median of {len(pairs)}); medians ours {o['total_seconds']:.4f} s "
+                      f"(h = {o['h']:g}, {o['nodes']:.0f} nodes, certify {o['certify_seconds']:.4f} s, "
+                      f"error {o['max_error']:.3g}), Clipper repeated {c['seconds']:.4f} s, direct "
+                      f"{d['seconds']:.4f} s (error {c['max_error']:.3g} / {d['max_error']:.3g})")
+            add(f"{case} at the server-chosen h: whole job faster than Clipper repeated "
+                "offsetting, within 2x of its direct offsets",
+                vs_rep > 1.0 and vs_dir >= 0.5, detail)
+        if ("clipper", "many_islands", "direct") in self.med:
+            o = self.med[("ours", "many_islands", "exact", 0.0)]
+            d = self.med[("clipper", "many_islands", "direct")]
+            add("many islands: faster than Clipper's direct offsets too",
+                o["total_seconds"] < d["seconds"],
+                f"ours {o['total_seconds']:.4f} s, Clipper direct {d['seconds']:.4f} s: "
+                f"{d['seconds'] / o['total_seconds']:.2f}x")
+        w = getattr(self, "wavy", None)
+        if w is not None:
+            o, g, c = w["ours"], w["geos"], w["clipper"]
+            peer = min(g["seconds"], c["direct"]["seconds"], c["repeated"]["seconds"])
+            add("wavy boundary (8000 vertices, 49 levels): faster than GEOS buffer and Clipper",
+                o["total_seconds"] < peer,
+                f"ours {o['total_seconds']:.3f} s (median of {o['repeats']}; certify "
+                f"{o['certify_seconds']:.3f} s, error {o['max_error']:.3g}); GEOS {g['seconds']:.3f} s "
+                f"(median of {g['repeats']}, error {g['max_error']:.3g}); Clipper direct "
+                f"{c['direct']['seconds']:.3f} s, repeated {c['repeated']['seconds']:.3f} s (one run "
+                f"each, error {c['direct']['max_error']:.3g})")
+        f = getattr(self, "fixed", None)
+        if f is not None:
+            add("fixed cost per job (10 x 10 square, one level, in process) < 0.5 ms",
+                f["job_seconds"] < 5e-4,
+                f"warm job {1e3 * f['job_seconds']:.4f} ms (min of each run's jobs, median of "
+                f"{f['repeats']} runs): " + ", ".join(
+                    f"{k[:-8]} {1e3 * f[k]:.4f}" for k in FIXED_ITEMS[1:]) +
+                f" ms; through RunJob (proto in and out) {1e3 * f['run_job_seconds']:.4f} ms; "
+                f"the first job of a process {1e3 * f['first_job_seconds']:.3f} ms")
+        l = getattr(self, "load", None)
+        if l is not None:
+            add("pocketd, Fig. 10 at the default h, 8 clients on 2 workers: >= 150 jobs/s and "
+                "p99 <= 25 ms",
+                l["jobs_per_second"] >= 150 and l["p99_seconds"] <= 0.025 and l["violations"] == 0,
+                f"{l['jobs_per_second']:.1f} jobs/s ({l['ok']} of {l['calls']} calls OK in "
+                f"{l['seconds']:.1f} s), p50 {1e3 * l['p50_seconds']:.1f} ms, p99 "
+                f"{1e3 * l['p99_seconds']:.1f} ms, max {1e3 * l['max_seconds']:.1f} ms")
+        cli = getattr(self, "cli", None)
+        if cli is not None:
+            add("`pocket generate` process, 10 x 10 square: <= 15 ms wall",
+                cli["min_seconds"] <= 0.015,
+                f"min {1e3 * cli['min_seconds']:.1f} ms, median {1e3 * cli['median_seconds']:.1f} ms "
+                f"of {cli['runs']}; `pocket --help` min {1e3 * cli['help_min_seconds']:.1f} ms, "
+                f"/bin/true min {1e3 * cli['true_min_seconds']:.1f} ms")
 
     def grid_table(self, case, sizes):
         log(f"  {'nodes':>9s} {'scheme':>13s} {'init':>8s} {'march':>8s} {'contour':>8s} "
@@ -415,6 +620,8 @@ class Suite:
                 f"first level {w['first_level']:.4f} s of {w['job']:.4f} s = "
                 f"{100 * w['share']:.1f}%; a fresh server's first job {100 * c['share']:.1f}%; "
                 f"{in_process}")
+
+        self.small_targets(add)
 
         if not a.smoke:
             lo, hi = 1e5, 1.6e7

@@ -17,7 +17,8 @@
 //    of the box [0, 50]^2, --side nodes per side) through FastMarcher, then
 //    marching squares at r = 2, 4, ..., 24. Errors are over every node,
 //    |phi - exact| (Eq. 8-9).
-//  - fig10 (R = 11, S = 22) and many_islands (R = 3, S = 4): a whole job,
+//  - fig10 (R = 11, S = 22), three_islands (R = 4, S = 7), many_islands
+//    (R = 3, S = 4) and wavy (bench/wavy_pocket.h, R = 1, S = 2): a whole job,
 //    GenerateToolpath at grid spacing --h (0: the default). Errors are over
 //    every output vertex, |phi_exact(v) - offset|, in the pocket's unit.
 //
@@ -33,7 +34,7 @@
 // libraries); bytes_per_node is (peak - baseline) over the grid's nodes.
 //
 // Usage: speed_bench --case point_source --scheme S --side N
-//        speed_bench --case fig10|many_islands --scheme S [--h H] [--one-thread]
+//        speed_bench --case fig10|three_islands|many_islands|wavy --scheme S [--h H] [--one-thread]
 // --one-thread builds every level on the marching thread
 // (ToolpathOptions::level_thread_nodes = UINT64_MAX): the job on one core.
 
@@ -51,6 +52,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/wavy_pocket.h"
 #include "core/contour.h"
 #include "core/fast_marcher.h"
 #include "core/toolpath.h"
@@ -154,6 +156,15 @@ Measure RunPocket(const std::string& name, Scheme scheme, double h, bool one_thr
     exact = testing::Fig10Distance;
     o.tool_radius = 11.0;
     o.stepover = 22.0;
+  } else if (name == "wavy") {
+    pocket = bench::WavyPocket();
+    o.tool_radius = bench::kWavyToolRadius;
+    o.stepover = bench::kWavyStepover;
+  } else if (name == "three_islands") {
+    pocket = testing::ThreeIslandsPocket();
+    exact = testing::ThreeIslandsDistance;
+    o.tool_radius = 4.0;
+    o.stepover = 7.0;
   } else {
     pocket = testing::ManyIslandsPocket();
     exact = testing::ManyIslandsDistance;
@@ -185,6 +196,8 @@ Measure RunPocket(const std::string& name, Scheme scheme, double h, bool one_thr
   const Boundary boundary = Boundary::Build(pocket, o.tolerance);
   const Grid grid = PlanGrid(boundary.bounds(), o, uint64_t{1} << 28);
   const double build = Since(start);
+  // The wavy polygon's exact distance is its own (measured after the job).
+  if (!exact) exact = [&boundary](Vec2 p) { return boundary.Nearest(p).distance; };
   const auto summary = GenerateToolpath(boundary, o, grid, sink);
   m.total = Since(start) - sink_seconds;
   m.cpu = CpuSeconds() - cpu0 - sink_cpu;
@@ -220,7 +233,8 @@ bool ParseScheme(const char* s, Scheme* out) {
 int Usage() {
   std::fprintf(stderr,
                "usage: speed_bench --case point_source --scheme S --side N\n"
-               "       speed_bench --case fig10|many_islands --scheme S [--h H] [--one-thread]\n");
+               "       speed_bench --case fig10|three_islands|many_islands|wavy --scheme S [--h H] "
+               "[--one-thread]\n");
   return 2;
 }
 
@@ -251,7 +265,8 @@ int Main(int argc, char** argv) {
   if (case_name == "point_source") {
     if (side < 3 || side > 40000) return Usage();
     m = RunPointSource(scheme, static_cast<uint32_t>(side));
-  } else if (case_name == "fig10" || case_name == "many_islands") {
+  } else if (case_name == "fig10" || case_name == "three_islands" || case_name == "many_islands" ||
+             case_name == "wavy") {
     if (!(h >= 0.0)) return Usage();
     m = RunPocket(case_name, scheme, h, one_thread);
   } else {

@@ -20,8 +20,18 @@
 namespace pocketing::client {
 
 // ResponseToJsonLine returns one response as a line of JSON without the
-// newline.
+// newline: the bytes protobuf's MessageToJsonString prints with the options
+// above, ten or more times faster on a large level (AppendResponseJson).
 absl::StatusOr<std::string> ResponseToJsonLine(const v1::GenerateToolpathResponse& response);
+
+// AppendResponseJson appends `response` to *out as ResponseToJsonLine prints
+// it, from reflection without protobuf's JSON printer, and returns true; or
+// returns false (*out partly written) when the response holds what only
+// protobuf's printer writes right: a string with a character it escapes
+// (outside printable ASCII, or one of " \ < > &), a double that is not
+// finite, an enum value without a name. ResponseToJsonLine then uses
+// protobuf's printer for the line.
+bool AppendResponseJson(const v1::GenerateToolpathResponse& response, std::string* out);
 
 // JsonlWriter writes responses to a stream as they arrive, one line each,
 // flushing after each so that a reader sees levels while the job runs.

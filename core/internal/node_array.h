@@ -1,12 +1,13 @@
 // Copyright 2026 The pocketing Authors. Licensed under the Apache License 2.0.
 //
 // internal/node_array.h: the per-node arrays of the march (one element per
-// grid node, up to 2^32 of them), allocated straight from the kernel so that
-// they start zero-filled and, on Linux, are backed by transparent huge pages
-// where the system allows it (MADV_HUGEPAGE). A 16-million-node grid's
-// values then take 64 page faults instead of 32768: page faults were the
-// largest single cost of setting a march up. Callers outside core/ must not
-// use it.
+// grid node, up to 2^32 of them). From a huge page up they are allocated
+// straight from the kernel so that they start zero-filled and, on Linux, are
+// backed by transparent huge pages where the system allows it
+// (MADV_HUGEPAGE): a 16-million-node grid's values then take 64 page faults
+// instead of 32768 (page faults were the largest single cost of setting a
+// march up). Smaller ones, a small job's, come zeroed from the heap
+// (kHeapArrayBytes). Callers outside core/ must not use it.
 
 #ifndef POCKETING_CORE_INTERNAL_NODE_ARRAY_H_
 #define POCKETING_CORE_INTERNAL_NODE_ARRAY_H_
@@ -119,17 +120,30 @@ void NoteMapped(size_t mapped);
 // are unmapped to make room), else unmapped.
 void GiveBack(void* p, size_t mapped);
 
+// kHeapArrayBytes is the size below which a NodeArray comes from the heap
+// (std::calloc) instead of a mapping of its own: the arrays that would not
+// get a huge page anyway. A small job's arrays then cost no mmap, munmap or
+// fresh page faults, and reuse what earlier jobs freed (in pocketd, whose
+// heap keeps what jobs free: KeepFreedHeap in server/server_main.cc; a
+// process with glibc's defaults still gets its own mapping from malloc from
+// 128 KiB up). Measured with bench/fixed_cost_bench on a 19 x 19 grid:
+// three fresh mappings made, touched and unmapped took 0.045 ms of a
+// 0.137 ms job.
+inline constexpr size_t kHeapArrayBytes = kHugePage;
+
 // NodeMemory says where a NodeArray's memory may come from.
 enum class NodeMemory {
   kFresh,     // always a fresh zero-filled mapping, unmapped when freed
   kMayReuse,  // a retained mapping when there is one (see RetainNodeMemory)
 };
 
-// NodeArray is a fixed-size array of trivially copyable T. Built kFresh, or
-// when zeroed() says so, its elements all start with every byte zero; a
-// kMayReuse array may instead start with a retained mapping's old contents
-// (zeroed() false), which its owner must overwrite. Movable, not copyable.
-// Allocation failure throws std::bad_alloc, as std::vector would.
+// NodeArray is a fixed-size array of trivially copyable T: from the heap
+// below kHeapArrayBytes, a mapping of its own (MapZeroed) from there up.
+// Built kFresh, or when zeroed() says so, its elements all start with every
+// byte zero; a kMayReuse array may instead start with a retained mapping's
+// old contents (zeroed() false), which its owner must overwrite. Movable,
+// not copyable. Allocation failure throws std::bad_alloc, as std::vector
+// would.
 template <typename T>
 class NodeArray {
   static_assert(std::is_trivially_copyable_v<T>);
@@ -138,6 +152,13 @@ class NodeArray {
   NodeArray() = default;
   explicit NodeArray(size_t size, NodeMemory memory = NodeMemory::kFresh) : size_(size) {
     if (size == 0) return;
+    if (size * sizeof(T) < kHeapArrayBytes) {
+      data_ = static_cast<T*>(std::calloc(size, sizeof(T)));
+      if (data_ == nullptr) throw std::bad_alloc();
+      bytes_ = size * sizeof(T);
+      heap_ = true;
+      return;
+    }
     bytes_ = MappedBytes(size * sizeof(T));
     if (memory == NodeMemory::kMayReuse && bytes_ >= kHugePage) {
       reusable_ = true;
@@ -160,7 +181,8 @@ class NodeArray {
         size_(o.size_),
         bytes_(o.bytes_),
         zeroed_(o.zeroed_),
-        reusable_(o.reusable_) {
+        reusable_(o.reusable_),
+        heap_(o.heap_) {
     o.data_ = nullptr;
     o.size_ = o.bytes_ = 0;
   }
@@ -172,6 +194,7 @@ class NodeArray {
       bytes_ = o.bytes_;
       zeroed_ = o.zeroed_;
       reusable_ = o.reusable_;
+      heap_ = o.heap_;
       o.data_ = nullptr;
       o.size_ = o.bytes_ = 0;
     }
@@ -190,6 +213,9 @@ class NodeArray {
   // zeroed reports whether every element started with every byte zero (a
   // fresh mapping); false for a retained one.
   bool zeroed() const { return zeroed_; }
+  // from_heap reports whether the memory came from the heap (below
+  // kHeapArrayBytes) rather than a mapping.
+  bool from_heap() const { return heap_; }
 
   // TouchPages writes a zero element at `begin` and then every 4 KiB from
   // there, up to `end` (clamped to size()): in a fresh array that is what
@@ -215,7 +241,9 @@ class NodeArray {
  private:
   void Release() {
     if (data_ == nullptr) return;
-    if (reusable_) {
+    if (heap_) {
+      std::free(data_);
+    } else if (reusable_) {
       GiveBack(data_, bytes_);
     } else {
       Unmap(data_, bytes_);
@@ -228,6 +256,7 @@ class NodeArray {
   size_t bytes_ = 0;
   bool zeroed_ = true;
   bool reusable_ = false;
+  bool heap_ = false;  // from std::calloc
 };
 
 }  // namespace internal

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <thread>
@@ -408,6 +409,63 @@ TEST(FastMarcherTest, ZeroRangeClearsARetainedArrayWithinItsSize) {
   RetainMarchMemory(0);
   EXPECT_EQ(RetainedMarchMemory(), 0u);
   EXPECT_EQ(internal::NodeMemoryInUse(), 0u);
+}
+
+TEST(FastMarcherTest, SmallArraysComeFromTheHeapZeroedAndAreNeverRetained) {
+  RetainMarchMemory(size_t{8} << 20);
+  constexpr size_t kSmall = internal::kHeapArrayBytes / sizeof(double) - 1;
+  for (int round = 0; round < 3; ++round) {
+    // A dirty heap block of the same size, freed: calloc must still zero.
+    void* dirty = std::malloc(kSmall * sizeof(double));
+    ASSERT_NE(dirty, nullptr);
+    std::memset(dirty, 0xAB, kSmall * sizeof(double));
+    std::free(dirty);
+    internal::NodeArray<double> small(kSmall, internal::NodeMemory::kMayReuse);
+    EXPECT_TRUE(small.from_heap());
+    EXPECT_TRUE(small.zeroed());
+    EXPECT_EQ(small.bytes(), kSmall * sizeof(double));
+    EXPECT_EQ(std::count(small.data(), small.data() + kSmall, 0.0), static_cast<ptrdiff_t>(kSmall));
+    // Moved twice (construction and assignment), then freed once.
+    internal::NodeArray<double> moved(std::move(small));
+    EXPECT_TRUE(moved.from_heap());
+    internal::NodeArray<double> assigned(16);
+    assigned = std::move(moved);
+    EXPECT_TRUE(assigned.from_heap());
+    EXPECT_EQ(assigned.size(), kSmall);
+  }
+  EXPECT_EQ(RetainedMarchMemory(), 0u);
+  EXPECT_EQ(internal::NodeMemoryInUse(), 0u);
+  // From kHeapArrayBytes up: a mapping of its own.
+  internal::NodeArray<uint8_t> mapped(internal::kHeapArrayBytes);
+  EXPECT_FALSE(mapped.from_heap());
+  EXPECT_TRUE(mapped.zeroed());
+  RetainMarchMemory(0);
+}
+
+TEST(FastMarcherTest, SmallGridMarchesTheSameOnReusedHeapArrays) {
+  // Two marches in a row on a heap-sized grid: the second gets the heap the
+  // first freed and must give the same values, bit for bit.
+  const Grid grid = testing::PointSourceGrid(10.0, 0.5);
+  ASSERT_LT(NodeLayout::Grouped(grid).slot_count() * sizeof(double), internal::kHeapArrayBytes);
+  const Vec2 source{5.0, 5.0};
+  const Feature point = testing::PointSourceFeature(source);
+  std::vector<double> first;
+  for (int round = 0; round < 2; ++round) {
+    FastMarcher marcher(grid, Scheme::kExact, std::span<const Feature>(&point, 1));
+    testing::SeedPointSource(marcher, source);
+    marcher.MarchUntil(std::numeric_limits<double>::infinity());
+    std::vector<double> values;
+    for (uint32_t n = 0; n < grid.node_count(); ++n) values.push_back(marcher.values()[n]);
+    if (round == 0) {
+      first = values;
+      // Exact scheme from a point: every node holds its distance to it.
+      for (uint32_t n = 0; n < grid.node_count(); ++n) {
+        EXPECT_NEAR(values[n], Distance(grid.PositionOf(n), source), 1e-11) << n;
+      }
+    } else {
+      EXPECT_EQ(std::memcmp(values.data(), first.data(), values.size() * sizeof(double)), 0);
+    }
+  }
 }
 
 }  // namespace

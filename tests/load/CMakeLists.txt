@@ -15,3 +15,4 @@ add_test(NAME load_generator_short
     --workers=2 --queue=4 --max-grid-nodes=262144 --mix=small:5,islands:3,large:2,invalid:1
     --cancel-fraction=0.1 --log=${CMAKE_CURRENT_BINARY_DIR}/load_generator_short.log)
 set_tests_properties(load_generator_short PROPERTIES LABELS load TIMEOUT 180)
+pocketing_test_needs(LABELS load TARGETS load_generator)
