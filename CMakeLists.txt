@@ -53,7 +53,32 @@ if(POCKETING_BUILD_TESTS)
   include(GoogleTest)
 endif()
 
+include(GNUInstallDirs)
 add_subdirectory(core)
+
+# Installed package (component `devel`): the library pocketing::pocketing
+# and the public headers of include/pocketing/ only, with
+# pocketingConfig.cmake and its version file, so a project calls
+# find_package(pocketing) and links pocketing::pocketing (docs/api.md).
+# `cmake --install <build> --component devel` installs just that; a plain
+# `cmake --install` adds pocketd and pocket (component Unspecified).
+include(CMakePackageConfigHelpers)
+install(TARGETS pocketing_core EXPORT pocketingTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT devel)
+install(DIRECTORY include/pocketing DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT devel
+  FILES_MATCHING PATTERN "*.h")
+install(EXPORT pocketingTargets NAMESPACE pocketing::
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pocketing COMPONENT devel)
+configure_package_config_file(cmake/pocketingConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/pocketingConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pocketing)
+# 0.x: a minor version may break the API, so only the same minor matches.
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/pocketingConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/pocketingConfig.cmake
+  ${PROJECT_BINARY_DIR}/pocketingConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pocketing COMPONENT devel)
+
 add_subdirectory(proto)
 add_subdirectory(server)
 add_subdirectory(client)

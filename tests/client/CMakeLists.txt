@@ -14,7 +14,7 @@ function(pocketing_client_test name)
     POCKETING_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     POCKETING_XMLLINT="${POCKETING_XMLLINT}"
     POCKETING_RSVG_CONVERT="${POCKETING_RSVG_CONVERT}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS client)
+  pocketing_gtest(${name} LABELS client)
 endfunction()
 
 pocketing_client_test(curves_test)

@@ -204,6 +204,34 @@ TEST(ClientStatusTest, DecodesTheServersDetailsAndSaysWhenItCannot) {
   EXPECT_EQ(StatusCodeName(static_cast<grpc::StatusCode>(20)), "CODE_20");
 }
 
+TEST(ClientStatusTest, EveryCodeHasItsCanonicalName) {
+  // google.rpc.Code's names, by value (code.proto).
+  const char* const names[] = {"OK",
+                               "CANCELLED",
+                               "UNKNOWN",
+                               "INVALID_ARGUMENT",
+                               "DEADLINE_EXCEEDED",
+                               "NOT_FOUND",
+                               "ALREADY_EXISTS",
+                               "PERMISSION_DENIED",
+                               "RESOURCE_EXHAUSTED",
+                               "FAILED_PRECONDITION",
+                               "ABORTED",
+                               "OUT_OF_RANGE",
+                               "UNIMPLEMENTED",
+                               "INTERNAL",
+                               "UNAVAILABLE",
+                               "DATA_LOSS",
+                               "UNAUTHENTICATED"};
+  for (int code = 0; code < 17; ++code) {
+    EXPECT_EQ(StatusCodeName(static_cast<grpc::StatusCode>(code)), names[code]) << code;
+  }
+  EXPECT_EQ(StatusCodeName(grpc::StatusCode::UNAUTHENTICATED), "UNAUTHENTICATED");
+  // The client's own name for numbers neither gRPC nor Abseil names.
+  EXPECT_EQ(StatusCodeName(static_cast<grpc::StatusCode>(17)), "CODE_17");
+  EXPECT_EQ(StatusCodeName(static_cast<grpc::StatusCode>(-1)), "CODE_-1");
+}
+
 TEST_F(PocketingClientTest, RetriesUnavailableAndQueueFullThenStreams) {
   service_.Script({{0, grpc::Status(grpc::StatusCode::UNAVAILABLE, "draining")},
                    {0, server::ErrorInfoStatus(grpc::StatusCode::RESOURCE_EXHAUSTED, "busy",

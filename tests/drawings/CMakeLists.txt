@@ -9,3 +9,4 @@ add_test(NAME drawing_corpus_test
   COMMAND ${POCKETING_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/corpus_test.py
     --pocket $<TARGET_FILE:pocket> --source-dir ${PROJECT_SOURCE_DIR})
 set_tests_properties(drawing_corpus_test PROPERTIES LABELS client TIMEOUT 180)
+pocketing_test_needs(LABELS client TARGETS pocket)

@@ -38,3 +38,4 @@ add_test(NAME frontend_freecad_test
     --suite ${CMAKE_CURRENT_SOURCE_DIR}/test_freecad.py --runner freecadcmd --require pip --require grpc)
 set_tests_properties(frontend_python_client_test frontend_python_convert_test frontend_freecad_test
   PROPERTIES LABELS frontend TIMEOUT 300 SKIP_RETURN_CODE 77)
+pocketing_test_needs(LABELS frontend TARGETS pocketd pocket)

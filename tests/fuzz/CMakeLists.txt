@@ -40,6 +40,7 @@ if(POCKETING_BUILD_TESTS)
   # starts from).
   add_test(NAME fuzz_seed_corpus COMMAND request_fuzz_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
   set_tests_properties(fuzz_seed_corpus PROPERTIES LABELS fuzz TIMEOUT 300)
+  pocketing_test_needs(LABELS fuzz TARGETS request_fuzz_replay)
 endif()
 
 # The drawing readers' fuzzers: dxf_fuzzer.cc (ParseDxf) and svg_fuzzer.cc
@@ -79,6 +80,7 @@ foreach(reader dxf svg)
     add_test(NAME fuzz_seed_corpus_${reader}
       COMMAND ${reader}_fuzz_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus_${reader})
     set_tests_properties(fuzz_seed_corpus_${reader} PROPERTIES LABELS fuzz TIMEOUT 300)
+    pocketing_test_needs(LABELS fuzz TARGETS ${reader}_fuzz_replay)
   endif()
 endforeach()
 
@@ -100,4 +102,5 @@ if(POCKETING_BUILD_TESTS)
   add_test(NAME fuzz_seed_corpus_tokens
     COMMAND token_fuzz_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus_tokens)
   set_tests_properties(fuzz_seed_corpus_tokens PROPERTIES LABELS "fuzz;security" TIMEOUT 60)
+  pocketing_test_needs(LABELS fuzz security TARGETS token_fuzz_replay)
 endif()

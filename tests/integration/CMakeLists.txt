@@ -12,5 +12,4 @@ target_compile_definitions(pocket_integration_test PRIVATE
   POCKETING_XMLLINT="${POCKETING_INTEGRATION_XMLLINT}"
   POCKETING_VERSION="${PROJECT_VERSION}")
 add_dependencies(pocket_integration_test pocketd pocket)
-gtest_discover_tests(pocket_integration_test DISCOVERY_TIMEOUT 60
-  PROPERTIES LABELS integration TIMEOUT 600)
+pocketing_gtest(pocket_integration_test LABELS integration TIMEOUT 600)

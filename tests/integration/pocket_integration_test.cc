@@ -136,6 +136,9 @@ class PocketIntegrationTest : public ::testing::Test {
       const ExitReport exit = server_.Stop();
       EXPECT_TRUE(exit.exited && exit.code == 0) << exit.Describe() << "\n" << server_.log();
     }
+    // Failures print what they need (logs, outputs) above; the directory goes.
+    std::error_code ignored;
+    std::filesystem::remove_all(dir_, ignored);
   }
 
   // Pocket runs the pocket binary with `args`.

@@ -13,4 +13,5 @@ if(POCKETING_SANITIZE STREQUAL "thread")
       ENVIRONMENT "TSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp halt_on_error=1"
       PASS_REGULAR_EXPRESSION "SUMMARY: ThreadSanitizer: data race [^\n]*tsan_canary.cc")
   endforeach()
+  pocketing_test_needs(LABELS sanitizer TARGETS tsan_canary)
 endif()

@@ -8,7 +8,7 @@ function(pocketing_server_test name)
   add_executable(${name} ${name}.cc)
   target_link_libraries(${name} PRIVATE pocketing_server_test_util pocketing_service
     pocketing_fixtures GTest::gtest_main)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server TIMEOUT 60)
+  pocketing_gtest(${name} LABELS server TIMEOUT 60)
 endfunction()
 
 pocketing_server_test(convert_test)

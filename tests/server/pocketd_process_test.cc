@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -75,8 +76,32 @@ std::string ReadFile(const std::string& path) {
   return s.str();
 }
 
+// TempFileRemover removes, after each test, the files TempPath named for it.
+class TempFileRemover : public ::testing::EmptyTestEventListener {
+ public:
+  void OnTestEnd(const ::testing::TestInfo&) override {
+    for (const std::string& path : paths_) std::remove(path.c_str());
+    paths_.clear();
+  }
+  std::vector<std::string> paths_;
+};
+
+TempFileRemover& Remover() {
+  static TempFileRemover* remover = [] {
+    auto* r = new TempFileRemover;  // owned by gtest's listener list
+    ::testing::UnitTest::GetInstance()->listeners().Append(r);
+    return r;
+  }();
+  return *remover;
+}
+
+// TempPath returns a path in the test temp dir for this process, removed
+// when the test ends.
 std::string TempPath(const std::string& name) {
-  return ::testing::TempDir() + "pocketd_process_test_" + std::to_string(getpid()) + "_" + name;
+  std::string path =
+      ::testing::TempDir() + "pocketd_process_test_" + std::to_string(getpid()) + "_" + name;
+  Remover().paths_.push_back(path);
+  return path;
 }
 
 TEST(PocketdProcessTest, HelpDocumentsTheFlagsAndExitsZero) {

@@ -12,3 +12,4 @@ add_test(NAME topology_geos_test
   COMMAND ${POCKETING_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/random_pockets_test.py
     --pocket $<TARGET_FILE:pocket>)
 set_tests_properties(topology_geos_test PROPERTIES LABELS client TIMEOUT 300)
+pocketing_test_needs(LABELS client TARGETS pocket)
