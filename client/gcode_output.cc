@@ -55,12 +55,18 @@ class ProgramWriter {
     feed_pending_ = true;
   }
 
-  // Feed returns " F<feed>" on the first cutting move after a plunge.
+  // Feed returns " F<feed>" on the first cutting move after a plunge and
+  // whenever the feed scale changed the feed.
   std::string Feed() {
-    if (!feed_pending_) return "";
+    const double feed = options_.feed_rate * feed_scale_;
+    if (!feed_pending_ && feed == emitted_feed_) return "";
     feed_pending_ = false;
-    return absl::StrCat(" F", Number(options_.feed_rate));
+    emitted_feed_ = feed;
+    return absl::StrCat(" F", Number(feed));
   }
+
+  // SetFeedScale scales the cutting feed of the moves that follow.
+  void SetFeedScale(double scale) { feed_scale_ = scale; }
 
   void CutTo(Vec2 p) {
     const Vec2 q = Round(p);
@@ -175,7 +181,19 @@ class ProgramWriter {
       Entry(p, z_top, z);
     } else {
       // Stay down: a straight feed move at depth to the next start.
+      if (by_engagement(p)) SetFeedScale(EngagementFeedScale(p.link_engagement()));
       CutTo(start);
+    }
+    if (by_engagement(p)) {
+      // One G1 per move of the points, each at the feed its engagement gives.
+      const int n = p.points_size();
+      const int moves = p.closed() ? n : n - 1;
+      for (int i = 0; i < moves; ++i) {
+        SetFeedScale(EngagementFeedScale(p.engagement(i)));
+        CutTo(ToVec2(p.points((i + 1) % n)));
+      }
+      SetFeedScale(1.0);
+      return;
     }
     for (const v1::Segment& s : p.segments()) {
       const Vec2 from = internal::StartPoint(s);
@@ -195,6 +213,24 @@ class ProgramWriter {
   std::string& out() { return out_; }
 
  private:
+  // by_engagement reports whether the pass's moves get feeds by engagement.
+  bool by_engagement(const v1::MachiningPass& p) const {
+    const int moves = p.closed() ? p.points_size() : p.points_size() - 1;
+    return options_.feed_by_engagement && p.points_size() > 1 && p.engagement_size() == moves;
+  }
+
+  // EngagementFeedScale is the chip-thinning factor: the largest chip of a
+  // cut at engagement theta < 90 degrees is sin(theta) of the feed per tooth,
+  // so the feed is scaled by 1/sin(theta) (to max_feed_scale, in 5% steps)
+  // for the chip of a full-width cut; 1 at 90 degrees and more.
+  double EngagementFeedScale(double theta) const {
+    if (theta >= 0.5 * kPi) return 1.0;
+    const double s = std::sin(std::max(theta, 0.0));
+    const double scale =
+        s > 0.0 ? std::min(options_.max_feed_scale, 1.0 / s) : options_.max_feed_scale;
+    return std::max(1.0, std::floor(scale * 20.0) / 20.0);
+  }
+
   // Entry goes down from -z_top to -z at the pass's start (the current
   // position) as the pass's entry says: a helix (G2/G3 with Z, whole turns
   // at no more than the entry's slope, then one flat turn at depth), a ramp
@@ -287,6 +323,8 @@ class ProgramWriter {
   std::string out_;
   Vec2 pos_;
   bool feed_pending_ = false;
+  double feed_scale_ = 1.0;
+  double emitted_feed_ = options_.feed_rate;
 };
 
 // Comment returns a G-code comment; parentheses inside would end it early.
@@ -384,6 +422,9 @@ absl::StatusOr<std::string> WriteGcodeJobs(const std::vector<ToolpathJobView>& j
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (jobs.empty()) return absl::InvalidArgumentError("no job to write");
   if (!positive(options.feed_rate)) return absl::InvalidArgumentError("feed rate must be > 0");
+  if (!(options.max_feed_scale >= 1.0 && options.max_feed_scale <= 10.0)) {
+    return absl::InvalidArgumentError("max feed scale must be in [1, 10]");
+  }
   if (!positive(options.plunge_rate)) return absl::InvalidArgumentError("plunge rate must be > 0");
   if (!positive(options.depth)) return absl::InvalidArgumentError("depth must be > 0");
   if (!positive(options.safe_z)) return absl::InvalidArgumentError("safe Z must be > 0");

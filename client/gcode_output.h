@@ -81,6 +81,14 @@ struct GcodeOptions {
   // arc_tolerance is the chord error of flattened arcs and curves, and
   // LinuxCNC's G64 P value; > 0.
   double arc_tolerance = 0.01;
+  // feed_by_engagement: a pass that carries its engagement (the request
+  // asked for report_engagement) is written as one G1 per move, each at
+  // feed_rate scaled by 1/sin(engagement) below 90 degrees (chip thinning:
+  // the same largest chip as a full-width cut), at most max_feed_scale, in 5%
+  // steps; its stay-down link likewise. Arcs of such passes are their points.
+  bool feed_by_engagement = false;
+  // max_feed_scale in [1, 10]: the largest feed scale by engagement.
+  double max_feed_scale = 2.0;
   // notes are written as comments after the header, one or more comment
   // lines each (the CLI names the pockets whose job failed, so that a
   // program missing a pocket says so).

@@ -9,6 +9,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <numbers>
 #include <optional>
 #include <set>
 #include <utility>
@@ -294,6 +295,25 @@ std::vector<Flag> Flags() {
         if (s.ok()) plan(p).set_lead_in(*d);
         return s;
       });
+  add("report-engagement", nullptr, kGen, "machining",
+      "measure the radial engagement angle along every pass and link (0: air, 90 degrees: a "
+      "half-width cut, 180: a slot) on a material model, into the passes and the summary",
+      [plan](absl::string_view, PocketInvocation* p) {
+        plan(p).set_report_engagement(true);
+        return absl::OkStatus();
+      });
+  add("engagement-limit", "DEG", kGen, "machining",
+      "report the passes whose engagement exceeds DEG degrees, in (0, 180], with warnings naming "
+      "where (implies --report-engagement; the passes are not changed)",
+      [plan](absl::string_view v, PocketInvocation* p) {
+        double deg = 0.0;
+        absl::Status s = ParseDouble("engagement-limit", v, 1e-9, 180.0, &deg);
+        if (s.ok()) {
+          plan(p).set_report_engagement(true);
+          plan(p).set_engagement_limit(deg * std::numbers::pi / 180.0);
+        }
+        return s;
+      });
   // Drawings.
   add("keep-inches", nullptr, kGen, "drawing",
       "keep a DXF drawn in inches ($INSUNITS 1) in inches (G20) instead of converting it to mm",
@@ -374,6 +394,21 @@ std::vector<Flag> Flags() {
         if (s.ok()) p->gcode_options.decimals = static_cast<int>(n);
         return s;
       });
+  add("feed-by-engagement", nullptr, kGen, "gcode",
+      "scale each move's feed by 1/sin(engagement) below 90 degrees (chip thinning: the chip of "
+      "a full-width cut), at most --max-feed-scale; the passes are written as G1 moves (implies "
+      "--report-engagement)",
+      [plan](absl::string_view, PocketInvocation* p) {
+        p->gcode_options.feed_by_engagement = true;
+        plan(p).set_report_engagement(true);
+        return absl::OkStatus();
+      });
+  add("max-feed-scale", "X", kGen, "gcode",
+      absl::StrFormat("largest feed scale of --feed-by-engagement, in [1, 10]. Default %g",
+                      g.max_feed_scale),
+      [](absl::string_view v, PocketInvocation* p) {
+        return ParseDouble("max-feed-scale", v, 1.0, 10.0, &p->gcode_options.max_feed_scale);
+      });
   add("no-arcs", nullptr, kGen, "gcode", "write arcs as G1 chords instead of G2/G3",
       [](absl::string_view, PocketInvocation* p) {
         p->gcode_options.use_arcs = false;
@@ -394,6 +429,20 @@ std::vector<Flag> Flags() {
         absl::Status s = ParseInt("svg-size", v, 16, 20000, &n);
         if (s.ok()) p->svg_size_px = static_cast<int>(n);
         return s;
+      });
+  add("svg-color", "offset|engagement", kGen, "picture",
+      "colour of the toolpaths: by level offset (the default) or, with a plan, the passes by "
+      "their engagement (implies --report-engagement)",
+      [plan](absl::string_view v, PocketInvocation* p) {
+        if (v == "offset") {
+          p->svg_color_by_engagement = false;
+        } else if (v == "engagement") {
+          p->svg_color_by_engagement = true;
+          plan(p).set_report_engagement(true);
+        } else {
+          return Bad("svg-color", v, "offset or engagement");
+        }
+        return absl::OkStatus();
       });
   // Connection and limits.
   add("deadline", "SECONDS", kGen, "connection",
@@ -825,6 +874,7 @@ int RunJobs(const PocketInvocation& p, LoadedInput input, std::ostream& out, std
   if (!views.empty() && !p.svg.empty()) {
     SvgPictureOptions options;
     options.drawing_size_px = p.svg_size_px;
+    options.color_by_engagement = p.svg_color_by_engagement;
     options.unit = input.unit;
     if (jobs.size() > 1) options.title = input.title;
     if (!failed_names.empty()) {
@@ -885,6 +935,16 @@ int RunJobs(const PocketInvocation& p, LoadedInput input, std::ostream& out, std
             ", %d passes (%d stay-down links, %d retracts), residual area %g in %d region(s)",
             m.roughing_passes() + m.residual_passes() + m.finish_passes(), m.stay_down_links(),
             m.retracts(), m.coverage().residual_area(), m.coverage().regions_size());
+        if (m.has_engagement()) {
+          const v1::EngagementReport& g = m.engagement();
+          const double deg = 180.0 / std::numbers::pi;
+          out << absl::StrFormat(", engagement max %.0f / p95 %.0f / median %.0f deg",
+                                 g.job().max() * deg, g.job().p95() * deg, g.job().p50() * deg);
+          if (g.limit() > 0.0) {
+            out << absl::StrFormat(" (%d pass(es) over %.0f)", g.passes_over_limit(),
+                                   g.limit() * deg);
+          }
+        }
       }
       if (empty[k]) out << ", nothing to cut";
       out << absl::StrFormat(" in %.3f s%s\n", job.seconds,

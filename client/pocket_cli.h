@@ -105,6 +105,8 @@ struct PocketInvocation {
   // generate: outputs.
   GcodeOptions gcode_options;
   int svg_size_px = 800;
+  // svg_color_by_engagement: SvgPictureOptions::color_by_engagement.
+  bool svg_color_by_engagement = false;
 
   // generate with --server: connection.
   double deadline_seconds = 600.0;  // whole stream; 0: none

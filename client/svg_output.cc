@@ -74,6 +74,22 @@ std::string Viridis(double t) {
   return absl::StrFormat("#%02x%02x%02x", rgb[0], rgb[1], rgb[2]);
 }
 
+// EngagementColour returns the colour of an engagement angle in [0, pi]
+// radians: blue (air) through yellow (90 degrees) to red (a slot),
+// interpolated linearly between five stops 45 degrees apart.
+std::string EngagementColour(double radians) {
+  static constexpr double kStops[5][3] = {
+      {44, 123, 182}, {171, 217, 233}, {255, 255, 191}, {253, 174, 97}, {215, 25, 28}};
+  double t = std::clamp(std::isfinite(radians) ? radians / kPi : 0.0, 0.0, 1.0) * 4.0;
+  const int i = std::min(static_cast<int>(t), 3);
+  const double f = t - i;
+  int rgb[3];
+  for (int k = 0; k < 3; ++k) {
+    rgb[k] = static_cast<int>(std::lround(kStops[i][k] + f * (kStops[i + 1][k] - kStops[i][k])));
+  }
+  return absl::StrFormat("#%02x%02x%02x", rgb[0], rgb[1], rgb[2]);
+}
+
 void AppendPoint(absl::string_view command, Vec2 p, std::string* d) {
   absl::StrAppendFormat(d, "%s%.3f %.3f ", command, p.x, p.y);
 }
@@ -249,7 +265,7 @@ absl::StatusOr<std::string> RenderToolpathsSvg(const std::vector<ToolpathJobView
     any_plan |= !e.passes.empty() || (e.summary != nullptr && e.summary->has_machining());
   }
   const double legend_h = 330.0 + 18.0 * warning_count + (several ? 20.0 * (grid_lines + 1) : 0.0) +
-                          (any_plan ? 100.0 : 0.0);
+                          (any_plan ? 100.0 : 0.0) + (options.color_by_engagement ? 110.0 : 0.0);
   const double width = draw_w + legend_w;
   const double height = std::max(draw_h, options.legend ? legend_h : 0.0);
 
@@ -283,6 +299,12 @@ absl::StatusOr<std::string> RenderToolpathsSvg(const std::vector<ToolpathJobView
     absl::StrAppendFormat(&svg, "<stop offset=\"%.2f\" stop-color=\"%s\"/>", i / 4.0,
                           Viridis(i / 4.0));
   }
+  svg += "</linearGradient>";
+  svg += "<linearGradient id=\"engagement-ramp\" x1=\"0\" y1=\"0\" x2=\"1\" y2=\"0\">";
+  for (int i = 0; i <= 4; ++i) {
+    absl::StrAppendFormat(&svg, "<stop offset=\"%.2f\" stop-color=\"%s\"/>", i / 4.0,
+                          EngagementColour(kPi * i / 4.0));
+  }
   svg += "</linearGradient></defs>\n";
   absl::StrAppendFormat(&svg, "<rect width=\"%.0f\" height=\"%.0f\" fill=\"#ffffff\"/>\n",
                         std::ceil(width), std::ceil(height));
@@ -302,6 +324,14 @@ absl::StatusOr<std::string> RenderToolpathsSvg(const std::vector<ToolpathJobView
 
   // The levels, one path each.
   const double stroke = std::clamp(1.6 * options.drawing_size_px / 800.0, 0.5, 4.0);
+  // By engagement: the passes carry it (report_engagement) and are drawn in
+  // its colours; the levels stay, thin and grey, beneath them.
+  bool by_engagement = false;
+  if (options.color_by_engagement) {
+    for (const JobEvents& e : events) {
+      for (const v1::MachiningPass* p : e.passes) by_engagement |= p->engagement_size() > 0;
+    }
+  }
   svg += "<g id=\"levels\" fill=\"none\" stroke-linejoin=\"round\">\n";
   for (size_t j = 0; j < jobs.size(); ++j) {
     for (const v1::OffsetLevel* level : events[j].levels) {
@@ -318,10 +348,45 @@ absl::StatusOr<std::string> RenderToolpathsSvg(const std::vector<ToolpathJobView
                             "<path class=\"level\"%s data-index=\"%d\" data-offset=\"%.9g\" "
                             "stroke=\"%s\" stroke-width=\"%.2f\" d=\"%s\"/>\n",
                             pocket_attribute, level->index(), level->offset(),
-                            ramp(level->offset()), stroke, path);
+                            by_engagement ? std::string("#c8c8c8") : ramp(level->offset()),
+                            by_engagement ? 0.4 * stroke : stroke, path);
     }
   }
   svg += "</g>\n";
+  if (by_engagement) {
+    // Each pass as runs of moves in one 5-degree band, one path per run.
+    svg +=
+        "<g id=\"engagement\" fill=\"none\" stroke-linecap=\"round\" "
+        "stroke-linejoin=\"round\">\n";
+    for (const JobEvents& e : events) {
+      for (const v1::MachiningPass* p : e.passes) {
+        const int n = p->points_size();
+        const int moves = p->closed() ? n : n - 1;
+        if (n < 2 || p->engagement_size() != moves) continue;
+        auto band = [&](int move) {
+          return static_cast<int>(std::floor(p->engagement(move) * 180.0 / kPi / 5.0));
+        };
+        for (int i = 0; i < moves;) {
+          const int b = band(i);
+          std::string path;
+          AppendPoint("M", view.Map(ToVec2(p->points(i))), &path);
+          int j = i;
+          while (j < moves && band(j) == b) {
+            AppendPoint("L", view.Map(ToVec2(p->points((j + 1) % n))), &path);
+            ++j;
+          }
+          absl::StrAppendFormat(&svg,
+                                "<path class=\"engaged\" data-index=\"%d\" "
+                                "data-engagement-deg=\"%d\" stroke=\"%s\" "
+                                "stroke-width=\"%.2f\" d=\"%s\"/>\n",
+                                p->index(), 5 * b, EngagementColour((b + 0.5) * 5.0 * kPi / 180.0),
+                                stroke, path);
+          i = j;
+        }
+      }
+    }
+    svg += "</g>\n";
+  }
 
   // A machining plan: the passes that are not levels (residual clearing and
   // the finish pass), the links (stay-down solid and thin, retracts dashed)
@@ -465,6 +530,34 @@ absl::StatusOr<std::string> RenderToolpathsSvg(const std::vector<ToolpathJobView
       if (max_distance > 0.0) {
         line(absl::StrFormat("max distance: %g %s", max_distance, unit));
       }
+    }
+    for (const JobEvents& e : events) {
+      if (!e.summary || !e.summary->machining().has_engagement()) continue;
+      const v1::EngagementReport& g = e.summary->machining().engagement();
+      line(absl::StrFormat("engagement: max %.0f, p95 %.0f, median %.0f deg",
+                           g.job().max() * 180.0 / kPi, g.job().p95() * 180.0 / kPi,
+                           g.job().p50() * 180.0 / kPi));
+      if (g.limit() > 0.0) {
+        line(absl::StrFormat("%d pass(es) over %.0f deg", g.passes_over_limit(),
+                             g.limit() * 180.0 / kPi),
+             g.passes_over_limit() > 0 ? " fill=\"#b00020\"" : "");
+      }
+      break;
+    }
+    if (by_engagement) {
+      y += 16.0;
+      absl::StrAppendFormat(&svg,
+                            "<rect x=\"%.0f\" y=\"%.0f\" width=\"200\" height=\"14\" "
+                            "fill=\"url(#engagement-ramp)\" stroke=\"#1f2d3d\" "
+                            "stroke-width=\"0.5\"/>\n",
+                            x, y);
+      y += 14.0;
+      absl::StrAppendFormat(&svg, "<text x=\"%.0f\" y=\"%.0f\">0</text>\n", x, y + 16.0);
+      absl::StrAppendFormat(&svg,
+                            "<text x=\"%.0f\" y=\"%.0f\" text-anchor=\"end\">180 deg</text>\n",
+                            x + 200.0, y + 16.0);
+      y += 16.0;
+      line("engagement of the passes", " font-size=\"11\"");
     }
     // The colour bar.
     y += 16.0;

@@ -33,6 +33,10 @@ struct SvgPictureOptions {
   bool legend = true;
   // title heads the legend; empty: the request's label, or "pocketing".
   std::string title;
+  // color_by_engagement: draw the passes coloured by their engagement (the
+  // stream's passes must carry it: report_engagement), 0 blue to 180
+  // degrees red, over the levels in grey, with the engagement colour bar.
+  bool color_by_engagement = false;
 };
 
 // RenderToolpathSvg returns the picture of `request`'s pocket and the levels

@@ -13,6 +13,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/contour.h"
 #include "core/exact_offset.h"
+#include "core/internal/engagement_plan.h"
 #include "core/internal/feature_index.h"
 
 namespace pocketing {
@@ -242,6 +243,15 @@ absl::Status CheckMachiningOptions(const MachiningOptions& o, double tool_radius
   }
   if (o.max_coverage_nodes < 16) {
     return absl::InvalidArgumentError("max_coverage_nodes must be at least 16");
+  }
+  if (!(o.engagement_limit >= 0.0) || !(o.engagement_limit <= std::numbers::pi)) {
+    return absl::InvalidArgumentError("engagement_limit must be in [0, pi] radians");
+  }
+  if (!(o.engagement_resolution >= 0.0) || !std::isfinite(o.engagement_resolution)) {
+    return absl::InvalidArgumentError("engagement_resolution must be >= 0 and finite");
+  }
+  if (o.max_engagement_cells < 16) {
+    return absl::InvalidArgumentError("max_engagement_cells must be at least 16");
   }
   return absl::OkStatus();
 }
@@ -988,8 +998,13 @@ absl::StatusOr<MachiningSummary> GenerateMachiningPlan(
 
   MachiningSummary summary;
   MachiningPlanner planner(boundary, options, r, wall, tol);
+  std::unique_ptr<EngagementMeter> meter;
+  if (options.report_engagement || options.engagement_limit > 0.0) {
+    meter = std::make_unique<EngagementMeter>(boundary, options, r);
+  }
   bool pass_sink_stopped = false;
   auto emit = [&](std::vector<MachiningPass>&& batch) {
+    if (meter) meter->Measure(batch);
     if (batch.empty() || !pass_sink) return true;
     if (!pass_sink(std::move(batch))) {
       pass_sink_stopped = true;
@@ -1119,6 +1134,7 @@ absl::StatusOr<MachiningSummary> GenerateMachiningPlan(
   summary.coverage_seconds = coverage_seconds;
   summary.plan_seconds = plan_seconds;
   planner.Summarize(&summary);
+  if (meter) meter->Finish(&summary.engagement, &summary.warnings);
   for (const std::string& w : summary.toolpath.warnings) summary.warnings.push_back(w);
   return summary;
 }

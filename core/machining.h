@@ -94,6 +94,17 @@
 // to a wall. Coverage is computed again with them, up to 3 rounds; the plan
 // reports the final coverage. Residual passes come after the roughing and
 // before the finish pass.
+//
+// Engagement. The radial engagement angle at a tool position is the angle of
+// the tool's circle, on its leading half, that touches material not yet
+// removed: arccos(1 - ae/R) for a straight cut at radial depth ae. It is
+// measured on one material model (core/internal/material_model.h, cell
+// engagement_resolution, its error bound in the summary) by cutting the plan
+// in order: stay-down links cut, retracts do not, entries remove their bore
+// (helix: the disc of radius R + r; plunge: R; ramp: along the pass) and are
+// not counted. Per move it is the largest value sampled every R/20 of path
+// and at every vertex (in the new direction); the statistics weight the
+// samples by the length they stand for.
 
 #ifndef POCKETING_CORE_MACHINING_H_
 #define POCKETING_CORE_MACHINING_H_
@@ -101,6 +112,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <numbers>
 #include <span>
 #include <string>
 #include <vector>
@@ -163,6 +175,18 @@ struct MachiningOptions {
   // lead_in in [0, 2R]: the longest final stretch of a stay-down link that may
   // run through uncut material (see Links above); negative: R.
   double lead_in = -1.0;
+  // report_engagement: measure the engagement along every pass and link
+  // (see Engagement above) into the passes and the summary.
+  bool report_engagement = false;
+  // engagement_limit in [0, pi] radians (0: none; > 0 implies
+  // report_engagement): the report counts the passes above it and names
+  // where, and its light and loaded fractions are relative to it. The plan
+  // does not adapt to it.
+  double engagement_limit = 0.0;
+  // engagement_resolution >= 0: the material model's cell; 0: R/40.
+  double engagement_resolution = 0.0;
+  // max_engagement_cells caps the material model (its cell grows to fit).
+  uint64_t max_engagement_cells = uint64_t{1} << 24;
   // coverage_resolution: the coverage grid's spacing; 0: min(R, S)/16.
   double coverage_resolution = 0.0;
   // max_coverage_nodes caps the coverage grid (its spacing grows to fit).
@@ -196,6 +220,25 @@ struct Entry {
   double ramp_length = 0.0;
 };
 
+// EngagementStats summarises the engagement along cutting moves, weighted
+// by length: its maximum, its 5th, 50th and 95th percentiles (radians), the
+// fractions of the length above kSlotEngagement (a slot), below half the
+// limit (light cuts, air) and at or above 0.6 x the limit (0 without a
+// limit), and the length they were measured over.
+struct EngagementStats {
+  double max = 0.0;
+  double p5 = 0.0;
+  double p50 = 0.0;
+  double p95 = 0.0;
+  double slot_fraction = 0.0;
+  double light_fraction = 0.0;
+  double loaded_fraction = 0.0;
+  double cutting_length = 0.0;
+};
+
+// kSlotEngagement (170 degrees, radians): above it a cut counts as a slot.
+inline constexpr double kSlotEngagement = 170.0 * std::numbers::pi / 180.0;
+
 // MachiningPass is one path the tool cuts at depth.
 struct MachiningPass {
   PassKind kind = PassKind::kRoughing;
@@ -218,9 +261,40 @@ struct MachiningPass {
   std::vector<Vec2> points;
   Link link;
   Entry entry;
+  // engagement[i] (with report_engagement) is the largest
+  // engagement, radians, measured on the move from points[i] to the next
+  // point (closed passes: points.back() to points[0] last): one value per
+  // move, the feed a G-code writer can set for it. Empty when not measured.
+  // A measured pass's points have no move longer than R/4 (long lines get
+  // collinear points), so that the value is local.
+  std::vector<double> engagement;
+  // engagement_stats over this pass's moves (its entry excluded).
+  EngagementStats engagement_stats;
+  // link_engagement is the largest engagement on the stay-down link into
+  // this pass (0 for a retract).
+  double link_engagement = 0.0;
 
   Vec2 start() const { return points.front(); }
   Vec2 end() const { return closed ? points.front() : points.back(); }
+};
+
+// EngagementReport is the engagement of a whole plan, measured on the
+// material model in cut order (docs/design/engagement.md).
+struct EngagementReport {
+  bool measured = false;
+  // limit: engagement_limit (0: none).
+  double limit = 0.0;
+  // job: over every pass's moves; entries (helix, ramp, plunge) excluded.
+  EngagementStats job;
+  // link_max: the largest engagement on a stay-down link.
+  double link_max = 0.0;
+  // passes_over_limit: passes with a move above limit + error_bound.
+  uint32_t passes_over_limit = 0;
+  // resolution: the model's cell; error_bound: its bound at the limit (or at
+  // pi/2 without one), radians, per front crossing.
+  double resolution = 0.0;
+  double error_bound = 0.0;
+  double model_seconds = 0.0;
 };
 
 // MachiningSummary is what a finished plan reports.
@@ -245,6 +319,7 @@ struct MachiningSummary {
   uint32_t clearing_rounds = 0;
   double coverage_seconds = 0.0;
   double plan_seconds = 0.0;
+  EngagementReport engagement;
   std::vector<std::string> warnings;
 };
 

@@ -27,7 +27,7 @@ PACKAGES=(
   # Client input formats (BSD / Boost / MIT licensed; libdime: tests only).
   libdime-dev libsvgpp-dev libboost-dev libxml2-dev
   # Benchmark peers and plots (not linked into what ships).
-  libpolyclipping-dev python3 python3-numpy python3-scikit-fmm python3-skimage
+  libpolyclipping-dev python3 python3-numpy python3-scikit-fmm python3-scipy python3-skimage
   python3-matplotlib python3-grpcio python3-yaml
   # Drawing corpus tests: ezdxf writes DXF as another program would, shapely
   # (GEOS) checks the toolpaths independently of our readers; librecad-data's
@@ -56,7 +56,7 @@ PACKAGES=(
 TEST_ONLY_PACKAGES=(
   clang clang-format libclang-rt-14-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev libdime-dev
-  libpolyclipping-dev python3 python3-numpy python3-scikit-fmm python3-skimage
+  libpolyclipping-dev python3 python3-numpy python3-scikit-fmm python3-scipy python3-skimage
   python3-matplotlib python3-grpcio python3-yaml python3-ezdxf python3-shapely librecad-data
   python3-protobuf python3-pip python3-venv freecad-python3
   libxml2-utils librsvg2-bin

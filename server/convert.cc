@@ -203,6 +203,10 @@ MachiningOptions ToCoreMachiningOptions(const v1::MachiningOptions& options,
   out.lead_in = options.has_lead_in() ? options.lead_in() : -1.0;
   out.coverage_resolution = options.coverage_resolution();
   out.max_coverage_nodes = max_coverage_nodes;
+  out.report_engagement = options.report_engagement();
+  out.engagement_limit = options.engagement_limit();
+  out.engagement_resolution = options.engagement_resolution();
+  out.max_engagement_cells = max_coverage_nodes;
   return out;
 }
 
@@ -242,6 +246,21 @@ v1::PassKind ToProtoPassKind(PassKind kind) {
   return v1::PASS_KIND_UNSPECIFIED;
 }
 
+namespace {
+
+void ToProtoEngagementStats(const EngagementStats& stats, v1::EngagementStats* out) {
+  out->set_max(stats.max);
+  out->set_p5(stats.p5);
+  out->set_p50(stats.p50);
+  out->set_p95(stats.p95);
+  out->set_slot_fraction(stats.slot_fraction);
+  out->set_light_fraction(stats.light_fraction);
+  out->set_loaded_fraction(stats.loaded_fraction);
+  out->set_cutting_length(stats.cutting_length);
+}
+
+}  // namespace
+
 void ToProtoPass(MachiningPass&& pass, uint32_t index, v1::MachiningPass* out) {
   out->set_index(index);
   out->set_kind(ToProtoPassKind(pass.kind));
@@ -270,6 +289,11 @@ void ToProtoPass(MachiningPass&& pass, uint32_t index, v1::MachiningPass* out) {
     entry->set_counter_clockwise(pass.entry.counter_clockwise);
   }
   if (pass.entry.kind == EntryKind::kRamp) entry->set_ramp_length(pass.entry.ramp_length);
+  if (!pass.engagement.empty()) {
+    out->mutable_engagement()->Assign(pass.engagement.begin(), pass.engagement.end());
+    ToProtoEngagementStats(pass.engagement_stats, out->mutable_engagement_stats());
+    out->set_link_engagement(pass.link_engagement);
+  }
 }
 
 void ToProtoCoverage(const CoverageReport& coverage, v1::Coverage* out) {
@@ -311,6 +335,17 @@ void ToProtoMachiningSummary(const MachiningSummary& summary, v1::MachiningSumma
   out->set_clearing_rounds(summary.clearing_rounds);
   out->set_coverage_seconds(summary.coverage_seconds);
   out->set_plan_seconds(summary.plan_seconds);
+  if (summary.engagement.measured) {
+    const EngagementReport& e = summary.engagement;
+    v1::EngagementReport* o = out->mutable_engagement();
+    o->set_limit(e.limit);
+    ToProtoEngagementStats(e.job, o->mutable_job());
+    o->set_link_max(e.link_max);
+    o->set_passes_over_limit(e.passes_over_limit);
+    o->set_resolution(e.resolution);
+    o->set_error_bound(e.error_bound);
+    o->set_model_seconds(e.model_seconds);
+  }
 }
 
 }  // namespace pocketing::server

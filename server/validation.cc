@@ -192,6 +192,13 @@ void CheckMachining(const v1::MachiningOptions& m, double tool_radius,
   }
   non_negative("coverage_resolution", m.coverage_resolution(),
                "the coverage grid's spacing; 0: min(tool_radius, stepover) / 16");
+  const double limit = m.engagement_limit();
+  if (!std::isfinite(limit) || limit < 0.0 || limit > std::numbers::pi) {
+    add("engagement_limit",
+        absl::StrCat("must be in [0, pi] radians (0: none), got ", Number(limit)));
+  }
+  non_negative("engagement_resolution", m.engagement_resolution(),
+               "the material model's cell; 0: tool_radius / 40");
 }
 
 double LevelCountBound(double max_distance, double tool_radius, double stepover, double h) {

@@ -2,6 +2,7 @@
 
 #include "client/gcode_output.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -611,6 +612,67 @@ TEST(GcodeOutputTest, PlanWithPlungeEntriesGoesStraightDown) {
       EXPECT_EQ(g.to_y, g.from_y);
     }
   }
+}
+
+TEST(GcodeOutputTest, FeedByEngagementScalesEachMoveByOneOverSineBelowNinetyDegrees) {
+  v1::MachiningOptions machining;
+  machining.set_report_engagement(true);
+  GcodeOptions options;
+  options.feed_by_engagement = true;
+  options.max_feed_scale = 2.5;
+  const PlanProgram plan = WritePlan(machining, options);
+  ASSERT_FALSE(HasFailure());
+  // The moves at depth, in order, against the passes' moves in order: each
+  // pass's moves are one G1 each at feed_rate · min(2.5, 1/sin(e)) (5% steps,
+  // 1 from 90 degrees), after its link.
+  std::vector<double> want;
+  for (const v1::MachiningPass* p : plan.passes) {
+    const int moves = p->closed() ? p->points_size() : p->points_size() - 1;
+    ASSERT_EQ(p->engagement_size(), moves);
+    for (int i = 0; i < moves; ++i) {
+      const double e = p->engagement(i);
+      double scale = 1.0;
+      if (e < 0.5 * std::numbers::pi) {
+        scale = std::sin(e) > 0.0 ? std::min(2.5, 1.0 / std::sin(e)) : 2.5;
+        scale = std::max(1.0, std::floor(scale * 20.0) / 20.0);
+      }
+      want.push_back(options.feed_rate * scale);
+    }
+  }
+  double lowest = 1e300, highest = 0.0;
+  for (double f : want) {
+    lowest = std::min(lowest, f);
+    highest = std::max(highest, f);
+  }
+  // The square plan cuts at full width somewhere and lightly elsewhere.
+  EXPECT_EQ(lowest, options.feed_rate);
+  EXPECT_GT(highest, options.feed_rate);
+  // Every cutting G1 in the XY plane runs at one of the feeds the moves ask.
+  int checked = 0;
+  for (const GcodeMove& g : plan.program.moves) {
+    if (g.kind != GcodeMove::kLinear || g.to_z >= 0.0 || g.from_z != g.to_z) continue;
+    if (g.from_x == g.to_x && g.from_y == g.to_y) continue;
+    EXPECT_TRUE(std::find(want.begin(), want.end(), g.feed) != want.end()) << g.line;
+    ++checked;
+  }
+  EXPECT_GE(checked, static_cast<int>(want.size()) / 2);
+  // Off by default: one feed.
+  GcodeOptions plain;
+  const PlanProgram flat = WritePlan(machining, plain);
+  for (const GcodeMove& g : flat.program.moves) {
+    if (g.kind == GcodeMove::kLinear && g.to_z < 0.0 && g.from_z == g.to_z) {
+      EXPECT_EQ(g.feed, plain.feed_rate) << g.line;
+    }
+  }
+}
+
+TEST(GcodeOutputTest, MaxFeedScaleOutOfRangeIsRejected) {
+  GcodeOptions options;
+  options.max_feed_scale = 0.5;
+  const v1::GenerateToolpathRequest request = testing::Fig10Request();
+  absl::StatusOr<std::string> text = WriteGcode(request, testing::Fig10Responses(2), options);
+  ASSERT_FALSE(text.ok());
+  EXPECT_THAT(std::string(text.status().message()), HasSubstr("max feed scale"));
 }
 
 }  // namespace

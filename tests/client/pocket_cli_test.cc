@@ -5,10 +5,13 @@
 
 #include "client/pocket_cli.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 
 #include "absl/strings/str_format.h"
@@ -135,6 +138,18 @@ TEST(PocketCliTest, MachiningFlagsAskForAPlanAndMergeOverTheInput) {
   EXPECT_EQ(m.coverage_resolution(), 0.5);
   EXPECT_EQ(m.entry_depth(), 1);  // the step-down: one layer's depth
 
+  // The engagement flags ask for the report; the limit is in degrees.
+  p = ParsePocketArgs({"generate", "--input=x.json", "--engagement-limit=60", "--svg-color",
+                       "engagement", "--feed-by-engagement", "--max-feed-scale=3"});
+  ASSERT_TRUE(p.ok()) << p.status();
+  v1::GenerateToolpathRequest engaged;
+  ApplyJobFlags(*p, &engaged);
+  EXPECT_TRUE(engaged.machining().report_engagement());
+  EXPECT_NEAR(engaged.machining().engagement_limit(), std::numbers::pi / 3, 1e-15);
+  EXPECT_TRUE(p->svg_color_by_engagement);
+  EXPECT_TRUE(p->gcode_options.feed_by_engagement);
+  EXPECT_EQ(p->gcode_options.max_feed_scale, 3.0);
+
   // --plan alone: a plan with every default; the entry depth is the whole
   // depth when there is no step-down.
   p = ParsePocketArgs({"generate", "--input=x.json", "--plan", "--depth=2.5"});
@@ -179,6 +194,10 @@ TEST(PocketCliTest, ErrorsNameTheFlag) {
       {{"generate", "--input=a.json", "--entry-angle=steep"}, "--entry-angle=steep"},
       {{"generate", "--input=a.json", "--stock=nan"}, "--stock=nan"},
       {{"generate", "--input=a.json", "--finish-pass=1"}, "takes no value"},
+      {{"generate", "--input=a.json", "--engagement-limit=0"}, "--engagement-limit=0"},
+      {{"generate", "--input=a.json", "--engagement-limit=181"}, "--engagement-limit=181"},
+      {{"generate", "--input=a.json", "--svg-color=rainbow"}, "offset or engagement"},
+      {{"generate", "--input=a.json", "--max-feed-scale=20"}, "--max-feed-scale=20"},
       {{"info"}, "needs --server"},
       {{"health", "--timeout=1"}, "needs --server"},
       {{"health", "--server=h:1", "--input=a.json"}, "not a flag of 'pocket health'"},
@@ -299,11 +318,37 @@ TEST(PocketCliTest, StrictIsASwitchOfGenerate) {
   EXPECT_THAT(PocketUsage(), HasSubstr("--strict   [generate]"));
 }
 
-// TempPath returns a fresh path in a directory of this test's own.
+// TempDirRemover removes, after each test, the directory TempPath made for
+// it.
+class TempDirRemover : public ::testing::EmptyTestEventListener {
+ public:
+  void OnTestEnd(const ::testing::TestInfo&) override {
+    if (dir_.empty()) return;
+    std::error_code ignored;
+    std::filesystem::remove_all(dir_, ignored);
+    dir_.clear();
+  }
+  std::filesystem::path dir_;
+};
+
+TempDirRemover& Remover() {
+  static TempDirRemover* remover = [] {
+    auto* r = new TempDirRemover;  // owned by gtest's listener list
+    ::testing::UnitTest::GetInstance()->listeners().Append(r);
+    return r;
+  }();
+  return *remover;
+}
+
+// TempPath returns a fresh path in a directory of this test's own (named
+// after the test and this process), removed when the test ends.
 std::string TempPath(const std::string& name) {
-  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) /
-                                    ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  const std::filesystem::path dir =
+      std::filesystem::path(::testing::TempDir()) /
+      absl::StrFormat("%s_%d", ::testing::UnitTest::GetInstance()->current_test_info()->name(),
+                      getpid());
   std::filesystem::create_directories(dir);
+  Remover().dir_ = dir;
   const std::filesystem::path path = dir / name;
   std::filesystem::remove(path);
   return path.string();

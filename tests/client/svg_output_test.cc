@@ -2,9 +2,17 @@
 
 #include "client/svg_output.h"
 
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <numbers>
 #include <regex>
+#include <string>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "gmock/gmock.h"
@@ -17,8 +25,36 @@ namespace {
 
 using ::testing::HasSubstr;
 
+// TempFileRemover removes, after each test, the files TempPath named for it.
+class TempFileRemover : public ::testing::EmptyTestEventListener {
+ public:
+  void OnTestEnd(const ::testing::TestInfo&) override {
+    for (const std::string& path : paths_) std::remove(path.c_str());
+    paths_.clear();
+  }
+  std::vector<std::string> paths_;
+};
+
+TempFileRemover& Remover() {
+  static TempFileRemover* remover = [] {
+    auto* r = new TempFileRemover;  // owned by gtest's listener list
+    ::testing::UnitTest::GetInstance()->listeners().Append(r);
+    return r;
+  }();
+  return *remover;
+}
+
+// TempPath returns a path in the test temp dir for this process, removed
+// when the test ends.
+std::string TempPath(const std::string& name) {
+  std::string path = absl::StrCat(::testing::TempDir(), getpid(), "_", name);
+  Remover().paths_.push_back(path);
+  return path;
+}
+
+// WriteTemp writes `text` to TempPath(name) and returns the path.
 std::string WriteTemp(const std::string& name, const std::string& text) {
-  const std::string path = ::testing::TempDir() + name;
+  const std::string path = TempPath(name);
   std::ofstream(path) << text;
   return path;
 }
@@ -52,7 +88,7 @@ TEST(SvgOutputTest, IsWellFormedXmlPerXmllint) {
 TEST(SvgOutputTest, RendersWithRsvgConvert) {
   if (std::string(POCKETING_RSVG_CONVERT).empty()) GTEST_SKIP() << "rsvg-convert not installed";
   const std::string path = WriteTemp("svg_output_render.svg", Render(testing::Fig10Request(), 8));
-  const std::string png = ::testing::TempDir() + "svg_output_render.png";
+  const std::string png = TempPath("svg_output_render.png");
   std::remove(png.c_str());
   ASSERT_EQ(std::system((std::string(POCKETING_RSVG_CONVERT) + " -o " + png + " " + path).c_str()),
             0);
@@ -222,6 +258,48 @@ TEST(SvgOutputTest, PlanDrawsLinksResidualPassesAndResidualRegions) {
       const std::string path = WriteTemp("svg_output_plan.svg", *svg);
       EXPECT_EQ(std::system((std::string(POCKETING_XMLLINT) + " --noout " + path).c_str()), 0);
     }
+  }
+}
+
+TEST(SvgOutputTest, ColourByEngagementDrawsEveryMoveInItsBand) {
+  v1::MachiningOptions machining;
+  machining.set_report_engagement(true);
+  machining.set_engagement_limit(std::numbers::pi / 2);
+  const v1::GenerateToolpathRequest request = testing::SquarePlanRequest(machining);
+  const std::vector<v1::GenerateToolpathResponse> events = testing::RunPlan(request);
+  const std::vector<const v1::MachiningPass*> passes = testing::Passes(events);
+  ASSERT_FALSE(passes.empty());
+  SvgPictureOptions options;
+  options.color_by_engagement = true;
+  absl::StatusOr<std::string> svg = RenderToolpathSvg(request, events, options);
+  ASSERT_TRUE(svg.ok()) << svg.status();
+  // One path per run of moves in one 5-degree band: as many runs as band
+  // changes along each pass, counted here from the passes themselves.
+  int runs = 0;
+  std::vector<int> bands;
+  for (const v1::MachiningPass* p : passes) {
+    int last = -1;
+    for (double e : p->engagement()) {
+      const int b = static_cast<int>(std::floor(e * 180.0 / std::numbers::pi / 5.0));
+      if (b != last) ++runs;
+      last = b;
+      bands.push_back(b);
+    }
+  }
+  EXPECT_EQ(Count(*svg, "class=\"engaged\""), runs);
+  // Each run says its band, and the highest band drawn is the worst move's.
+  const int top = *std::max_element(bands.begin(), bands.end());
+  EXPECT_THAT(*svg, HasSubstr(absl::StrCat("data-engagement-deg=\"", 5 * top, "\"")));
+  EXPECT_EQ(Count(*svg, absl::StrCat("data-engagement-deg=\"", 5 * (top + 1), "\"")), 0);
+  EXPECT_THAT(*svg, HasSubstr("engagement of the passes"));
+  EXPECT_THAT(*svg, HasSubstr("engagement: max "));
+  // Without the option the passes are not drawn by engagement.
+  absl::StatusOr<std::string> plain = RenderToolpathSvg(request, events, SvgPictureOptions{});
+  ASSERT_TRUE(plain.ok());
+  EXPECT_EQ(Count(*plain, "class=\"engaged\""), 0);
+  if (!std::string(POCKETING_XMLLINT).empty()) {
+    const std::string path = WriteTemp("svg_output_engagement.svg", *svg);
+    EXPECT_EQ(std::system((std::string(POCKETING_XMLLINT) + " --noout " + path).c_str()), 0);
   }
 }
 

@@ -157,6 +157,14 @@ std::vector<MachiningCase> MachiningCases() {
       {"coverage_resolution_near_the_largest_double",
        [](M* m) { m->set_coverage_resolution(8.98847e307); }, "machining.coverage_resolution",
        "larger side 10"},
+      {"engagement_limit_beyond_pi", [](M* m) { m->set_engagement_limit(3.5); },
+       "machining.engagement_limit", "[0, pi]"},
+      {"engagement_limit_negative", [](M* m) { m->set_engagement_limit(-0.1); },
+       "machining.engagement_limit", "[0, pi]"},
+      {"engagement_limit_nan", [nan](M* m) { m->set_engagement_limit(nan); },
+       "machining.engagement_limit", "[0, pi]"},
+      {"engagement_resolution_negative", [](M* m) { m->set_engagement_resolution(-1); },
+       "machining.engagement_resolution", ">= 0"},
   };
 }
 
