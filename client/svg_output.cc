@@ -59,35 +59,34 @@ std::string Escape(absl::string_view text) {
   return out;
 }
 
-// Viridis returns the viridis colour at t in [0, 1], interpolated linearly
-// between five of its samples.
-std::string Viridis(double t) {
-  static constexpr double kStops[5][3] = {
-      {68, 1, 84}, {59, 82, 139}, {33, 145, 140}, {94, 201, 98}, {253, 231, 37}};
+// RampColour returns the colour at t in [0, 1] of a ramp through five
+// equally spaced RGB stops, interpolated linearly.
+std::string RampColour(const double (&stops)[5][3], double t) {
   t = std::clamp(std::isfinite(t) ? t : 0.0, 0.0, 1.0) * 4.0;
   const int i = std::min(static_cast<int>(t), 3);
   const double f = t - i;
   int rgb[3];
   for (int k = 0; k < 3; ++k) {
-    rgb[k] = static_cast<int>(std::lround(kStops[i][k] + f * (kStops[i + 1][k] - kStops[i][k])));
+    rgb[k] = static_cast<int>(std::lround(stops[i][k] + f * (stops[i + 1][k] - stops[i][k])));
   }
   return absl::StrFormat("#%02x%02x%02x", rgb[0], rgb[1], rgb[2]);
 }
 
+// Viridis returns the viridis colour at t in [0, 1], between five of its
+// samples.
+std::string Viridis(double t) {
+  static constexpr double kStops[5][3] = {
+      {68, 1, 84}, {59, 82, 139}, {33, 145, 140}, {94, 201, 98}, {253, 231, 37}};
+  return RampColour(kStops, t);
+}
+
 // EngagementColour returns the colour of an engagement angle in [0, pi]
-// radians: blue (air) through yellow (90 degrees) to red (a slot),
-// interpolated linearly between five stops 45 degrees apart.
+// radians: blue (air) through yellow (90 degrees) to red (a slot), five
+// stops 45 degrees apart.
 std::string EngagementColour(double radians) {
   static constexpr double kStops[5][3] = {
       {44, 123, 182}, {171, 217, 233}, {255, 255, 191}, {253, 174, 97}, {215, 25, 28}};
-  double t = std::clamp(std::isfinite(radians) ? radians / kPi : 0.0, 0.0, 1.0) * 4.0;
-  const int i = std::min(static_cast<int>(t), 3);
-  const double f = t - i;
-  int rgb[3];
-  for (int k = 0; k < 3; ++k) {
-    rgb[k] = static_cast<int>(std::lround(kStops[i][k] + f * (kStops[i + 1][k] - kStops[i][k])));
-  }
-  return absl::StrFormat("#%02x%02x%02x", rgb[0], rgb[1], rgb[2]);
+  return RampColour(kStops, radians / kPi);
 }
 
 void AppendPoint(absl::string_view command, Vec2 p, std::string* d) {
